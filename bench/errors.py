@@ -1,0 +1,8 @@
+"""The one exception type that turns into a clean one-line CLI error."""
+
+
+class UserError(Exception):
+    """Bad input from the user: printed as ``error: <message>`` with exit status 2.
+
+    The message must name what is wrong and how to fix it, on one line.
+    """
