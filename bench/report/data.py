@@ -1,0 +1,239 @@
+"""Load run folders and episodes tables for the report, listing what is broken.
+
+The run-folder contract (CONTRIBUTING.md): ``<runs>/<env_id>/<algo>/seed<k>/``
+with ``manifest.json`` and ``eval.csv`` (one row per evaluation episode:
+``timesteps, episode, return, length``).  Nothing here raises on a broken run:
+each problem becomes one row of the ``problems`` table and the run is left out
+(a run whose status is ``running`` is kept only when ``include_incomplete``).
+
+Only a missing or unreadable ``runs`` folder, or an unreadable episodes table,
+is a :class:`bench.errors.UserError`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from bench.errors import UserError
+
+EVAL_COLUMNS = ("timesteps", "episode", "return", "length")
+CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length")
+PROBLEM_COLUMNS = ("run_dir", "env", "algo", "seed", "problem")
+EPISODE_FIXED_COLUMNS = ("env", "algo", "seed", "run_dir", "episode", "return", "length", "is_success")
+MANIFEST_KEYS = ("env", "algo", "seed", "status")
+_SEED_DIR = re.compile(r"^seed(\d+)$")
+
+
+@dataclass
+class RunSet:
+    """What :func:`load_runs` found.
+
+    ``runs``: one row per usable run (env, algo, seed, run_dir, status, timesteps,
+    steps_done, wall_time_s, n_evals, last_timesteps).  ``curves``: the union of
+    their ``eval.csv`` with env, algo, seed added.  ``problems``: one row per
+    broken, incomplete, duplicate or missing run (run_dir, env, algo, seed, problem).
+    """
+
+    runs: "object"
+    curves: "object"
+    problems: "object"
+    root: Path = field(default_factory=Path)
+
+
+def _candidate_dirs(root: Path) -> list[Path]:
+    """Run folders under ``root``: folders holding a manifest.json or eval.csv,
+    and folders named ``seed<k>`` (a seed folder with neither is a broken run)."""
+    found = set()
+    for name in ("manifest.json", "eval.csv"):
+        for p in root.rglob(name):
+            if "checkpoints" not in p.relative_to(root).parts:
+                found.add(p.parent)
+    for p in root.rglob("seed*"):
+        if p.is_dir() and _SEED_DIR.match(p.name) and "checkpoints" not in p.relative_to(root).parts:
+            found.add(p)
+    return sorted(found)
+
+
+def _ids_from_path(run_dir: Path, root: Path) -> tuple[str | None, str | None, int | None]:
+    parts = run_dir.relative_to(root).parts
+    env = parts[-3] if len(parts) >= 3 else None
+    algo = parts[-2] if len(parts) >= 2 else None
+    m = _SEED_DIR.match(parts[-1]) if parts else None
+    return env, algo, (int(m.group(1)) if m else None)
+
+
+def _read_manifest(run_dir: Path) -> tuple[dict | None, str | None]:
+    path = run_dir / "manifest.json"
+    if not path.is_file():
+        return None, "no manifest.json"
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return None, f"unreadable manifest.json ({type(exc).__name__}: {str(exc)[:80]})"
+    if not isinstance(manifest, dict):
+        return None, "unreadable manifest.json (not a JSON object)"
+    missing = [k for k in MANIFEST_KEYS if k not in manifest]
+    if missing:
+        return None, f"manifest.json lacks {', '.join(missing)}"
+    try:
+        manifest["seed"] = int(manifest["seed"])
+    except (TypeError, ValueError):
+        return None, f"manifest.json seed is not an integer ({manifest['seed']!r})"
+    return manifest, None
+
+
+def _read_eval(run_dir: Path):
+    import numpy as np
+    import pandas as pd
+
+    path = run_dir / "eval.csv"
+    if not path.is_file():
+        return None, "no eval.csv"
+    try:
+        df = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        return None, "empty eval.csv"
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+        return None, f"unreadable eval.csv ({type(exc).__name__})"
+    missing = [c for c in ("timesteps", "return") if c not in df.columns]
+    if missing:
+        return None, f"eval.csv lacks column(s) {', '.join(missing)}"
+    if df.empty:
+        return None, "empty eval.csv (header only, no evaluation yet)"
+    for col in EVAL_COLUMNS:
+        if col not in df.columns:
+            df[col] = float("nan")
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    df = df[list(EVAL_COLUMNS)]
+    bad = df["timesteps"].isna() | ~np.isfinite(df["return"].to_numpy(dtype=float))
+    if bad.all():
+        return None, "eval.csv has no finite returns"
+    if bad.any():
+        df = df[~bad]
+    return df, (f"eval.csv: dropped {int(bad.sum())} row(s) with non-finite values" if bad.any() else None)
+
+
+def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
+    """Read every run folder under ``runs_dir``; never raises on a broken run.
+
+    A run is usable when its manifest is readable, its status is ``complete``
+    (or ``running`` with ``include_incomplete``) and its eval.csv has at least
+    one finite row.  Two folders with the same (env, algo, seed): the first in
+    path order is used, the other listed.  Missing runs are the (env, algo, seed)
+    combinations of the grid spanned by what was found (every env x every algo x
+    every seed) that no folder provides; they are listed, not invented.
+    """
+    import pandas as pd
+
+    root = Path(runs_dir)
+    if not root.is_dir():
+        raise UserError(f"runs folder {root} does not exist; pass --runs the folder that `bench train --out` wrote")
+    runs, curves, problems = [], [], []
+    seen: dict[tuple, Path] = {}
+    for run_dir in _candidate_dirs(root):
+        p_env, p_algo, p_seed = _ids_from_path(run_dir, root)
+        rel = str(run_dir.relative_to(root))
+        manifest, err = _read_manifest(run_dir)
+        if err:
+            problems.append((rel, p_env, p_algo, p_seed, err))
+            continue
+        env, algo, seed = str(manifest["env"]), str(manifest["algo"]), manifest["seed"]
+        status = manifest.get("status")
+        if status != "complete" and not (include_incomplete and status == "running"):
+            steps = manifest.get("steps_done")
+            budget = manifest.get("timesteps")
+            detail = f" at {steps}/{budget} steps" if steps is not None and budget is not None else ""
+            problems.append((rel, env, algo, seed, f"status {status!r}{detail}, not 'complete'"))
+            continue
+        key = (env, algo, seed)
+        if key in seen:
+            problems.append((rel, env, algo, seed, f"duplicate of {seen[key]} (that one is used)"))
+            continue
+        df, err = _read_eval(run_dir)
+        if df is None:
+            problems.append((rel, env, algo, seed, err))
+            continue
+        if err:  # usable, with a warning
+            problems.append((rel, env, algo, seed, err))
+        if status != "complete":
+            problems.append((rel, env, algo, seed, f"status {status!r}: included (--include-incomplete)"))
+        seen[key] = Path(rel)
+        df = df.assign(env=env, algo=algo, seed=seed)
+        curves.append(df)
+        runs.append(
+            dict(
+                env=env, algo=algo, seed=seed, run_dir=rel, status=status,
+                timesteps=manifest.get("timesteps"), steps_done=manifest.get("steps_done"),
+                wall_time_s=manifest.get("wall_time_s"), n_evals=int(df["timesteps"].nunique()),
+                last_timesteps=int(df["timesteps"].max()),
+            )
+        )
+    runs_df = pd.DataFrame(runs, columns=["env", "algo", "seed", "run_dir", "status", "timesteps",
+                                          "steps_done", "wall_time_s", "n_evals", "last_timesteps"])
+    curves_df = (pd.concat(curves, ignore_index=True)[list(CURVE_COLUMNS)] if curves
+                 else pd.DataFrame(columns=list(CURVE_COLUMNS)))
+    # Missing = holes in the grid env x algo x seed spanned by every run found (usable or not).
+    known = {(r[1], r[2], r[3]) for r in problems if None not in (r[1], r[2], r[3])} | set(seen)
+    envs = sorted({k[0] for k in known})
+    algos = sorted({k[1] for k in known})
+    seeds = sorted({k[2] for k in known})
+    for env in envs:
+        for algo in algos:
+            if not any((env, algo, s) in known for s in seeds):
+                problems.append((f"{env}/{algo}", env, algo, None, "missing: no run of this algorithm on this environment"))
+                continue
+            for s in seeds:
+                if (env, algo, s) not in known:
+                    problems.append((f"{env}/{algo}/seed{s}", env, algo, s, "missing: no run folder for this seed"))
+    problems_df = pd.DataFrame(problems, columns=list(PROBLEM_COLUMNS))
+    problems_df["seed"] = problems_df["seed"].astype("Int64")
+    return RunSet(runs=runs_df.sort_values(["env", "algo", "seed"], ignore_index=True),
+                  curves=curves_df.sort_values(["env", "algo", "seed", "timesteps", "episode"], ignore_index=True),
+                  problems=problems_df, root=root)
+
+
+def load_episodes(path: str | Path):
+    """Read an episodes table written by ``bench evaluate`` (see CONTRIBUTING.md)."""
+    import pandas as pd
+
+    path = Path(path)
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise UserError(f"episodes table {path} does not exist; run `bench evaluate` first or drop --episodes") from None
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
+        raise UserError(f"episodes table {path} is unreadable ({type(exc).__name__}); re-run `bench evaluate`") from None
+    missing = [c for c in ("env", "algo", "seed", "return") if c not in df.columns]
+    if missing:
+        raise UserError(f"episodes table {path} lacks column(s) {', '.join(missing)}; "
+                        "it must be the episodes.csv that `bench evaluate` writes")
+    if "is_success" in df.columns:
+        s = df["is_success"]
+        if s.dtype == object:
+            s = s.astype(str).str.strip().str.lower().map({"true": 1.0, "false": 0.0, "1": 1.0, "0": 0.0,
+                                                            "1.0": 1.0, "0.0": 0.0})
+        df["is_success"] = pd.to_numeric(s, errors="coerce")
+    df["seed"] = pd.to_numeric(df["seed"], errors="coerce").astype("Int64")
+    return df
+
+
+def task_parameters(episodes) -> list[str]:
+    """Numeric columns of an episodes table other than the fixed ones: the task parameters."""
+    import pandas as pd
+
+    return [c for c in episodes.columns
+            if c not in EPISODE_FIXED_COLUMNS and pd.api.types.is_numeric_dtype(episodes[c])
+            and not pd.api.types.is_bool_dtype(episodes[c]) and episodes[c].notna().any()]
+
+
+def default_episodes_path(runs_dir: str | Path) -> Path | None:
+    """Where the report looks for an episodes table when --episodes is not given:
+    ``<runs>/episodes.csv``, then ``<runs>/../reports/episodes.csv``."""
+    runs_dir = Path(runs_dir)
+    for p in (runs_dir / "episodes.csv", runs_dir.parent / "reports" / "episodes.csv"):
+        if p.is_file():
+            return p
+    return None
