@@ -1,0 +1,1 @@
+"""Algorithms written for the suite (as small SB3 subclasses)."""

@@ -1,0 +1,25 @@
+# Preset "seed001": Table 1 of seeds/001 (TPE-optimised hyperparameters on
+# BipedalWalker-v3), exactly as printed there.  Everything not in the table keeps
+# the SB3 class default, which is what that study tuned on top of.
+description: seeds/001 Table 1, TPE optimum on BipedalWalker-v3 (lr, gamma, gae_lambda, ent_coef, tau)
+
+envs:
+  BipedalWalker-v3:
+    ppo:
+      learning_rate: 8.27e-4
+      gamma: 0.96979
+      gae_lambda: 0.92680
+      ent_coef: 1.99e-5
+    a2c:
+      learning_rate: 5.64e-4
+      gamma: 0.96685
+      gae_lambda: 0.91653
+      ent_coef: 1.04e-4
+    sac:
+      learning_rate: 2.52e-3
+      gamma: 0.96667
+      tau: 1.68e-1
+    td3:
+      learning_rate: 9.78e-4
+      gamma: 0.97857
+      tau: 4.88e-2
