@@ -42,7 +42,7 @@
     <geom name="block" type="box" size="0.3 5 0.1" pos="0.8 0 0.1" material="block" contype="1" conaffinity="1"/>
     <body name="trunk" pos="0 0 0.432">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="0.6 -2.6 0.7" xyaxes="1 0 0 0 0.26 1"/>
+      <camera name="track" mode="trackcom" pos="0.4 -2.6 1.3" xyaxes="1 0 0 0 0.46 0.89"/>
       <inertial pos="0.002284 -4.1e-05 0.025165" mass="13.733" fullinertia="0.073348887 0.250684593 0.254469458 0.00030338 0.001918218 -7.5402e-05"/>
       <geom name="trunk" class="collision" type="box" size="0.2808 0.086 0.09375" pos="0 0 0.01675"/>
       <site name="imu" pos="0 0 0" size="0.01" rgba="0 0 0 0"/>

@@ -156,7 +156,7 @@ def main() -> None:
     <geom name="block" type="box" size="0.3 5 0.1" pos="0.8 0 0.1" material="block" contype="1" conaffinity="1"/>
     <body name="trunk" pos="0 0 0.432">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="0.6 -2.6 0.7" xyaxes="1 0 0 0 0.26 1"/>
+      <camera name="track" mode="trackcom" pos="0.4 -2.6 1.3" xyaxes="1 0 0 0 0.46 0.89"/>
       <inertial pos="{f(*TRUNK_COM)}" mass="{TRUNK_MASS}" fullinertia="{f(*TRUNK_I)}"/>
       <geom name="trunk" class="collision" type="box" size="{f(*TRUNK_BOX_HALF)}" pos="{f(*TRUNK_BOX_POS)}"/>
       <site name="imu" pos="0 0 0" size="0.01" rgba="0 0 0 0"/>{''.join(leg(l) for l in legs)}
