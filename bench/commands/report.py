@@ -1,0 +1,76 @@
+"""``bench report``: Markdown + HTML report with rliable statistics from run folders."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "figures and statistics (rliable) from run folders and an episodes table"
+
+DESCRIPTION = """\
+Write a Markdown report (report.md) and a self-contained HTML page (report.html,
+figures embedded) from whatever run folders exist under --runs, listing the
+missing, broken and incomplete runs instead of failing on them.
+
+Sections: runs and problems; learning curves per environment (IQM over seeds,
+95% bootstrap band); per-run scores and their normalisation (random = 0,
+reference = 1, bench/data/reference_scores.yaml); aggregate median, IQM, mean
+and optimality gap with 95% stratified-bootstrap intervals (rliable);
+performance profiles; probability of improvement for each pair of algorithms;
+test-episode statistics and success rate by task parameter (Wilson intervals)
+when an episodes table is available.
+
+Files under --out: report.md, report.html, figures/*.png and *.svg,
+tables/*.csv (tidy) and tables/*.md.
+"""
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("report", help=HELP, description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--runs", default="results", metavar="DIR",
+                   help="folder of run folders <env>/<algo>/seed<k>/ written by `bench train` (default: results)")
+    p.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
+    p.add_argument("--episodes", default=None, metavar="FILE",
+                   help="episodes.csv from `bench evaluate`: per-run scores become the mean test-episode return, "
+                        "and success rates by task parameter are drawn. Default: DIR/episodes.csv if it exists, "
+                        "else DIR/../reports/episodes.csv if it exists, else none (scores = mean return of each "
+                        "run's last evaluation)")
+    p.add_argument("--no-episodes", action="store_true",
+                   help="ignore any episodes table; score runs by their last evaluation")
+    p.add_argument("--reps", type=int, default=50000, metavar="R",
+                   help="bootstrap repetitions for the aggregate metrics (default: 50000)")
+    p.add_argument("--fast-reps", type=int, default=2000, metavar="R",
+                   help="bootstrap repetitions for probability of improvement, performance profiles and "
+                        "learning-curve bands, capped at --reps (default: 2000, as rliable's README)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default: 0)")
+    p.add_argument("--references", default=None, metavar="YAML",
+                   help="reference scores for normalisation (default: bench/data/reference_scores.yaml)")
+    p.add_argument("--curve-stat", choices=("iqm", "mean"), default="iqm",
+                   help="across-seed statistic of the learning curves (default: iqm)")
+    p.add_argument("--include-incomplete", action="store_true",
+                   help="also use runs whose manifest status is 'running' (listed as such)")
+    p.add_argument("--synthetic", action="store_true", help=argparse.SUPPRESS)  # perf: see bench/report/perf.py
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    if getattr(args, "synthetic", False):
+        from bench.report.perf import main as perf_main
+
+        return perf_main(["--reps", str(args.reps), "--fast-reps", str(args.fast_reps), "--out", args.out])
+
+    from bench.report.build import compute_report, write_report
+
+    episodes = False if args.no_episodes else args.episodes
+    rep = compute_report(Path(args.runs), episodes=episodes, references=args.references, reps=args.reps,
+                         fast_reps=args.fast_reps, seed=args.seed, curve_stat=args.curve_stat,
+                         include_incomplete=args.include_incomplete)
+    written = write_report(rep, args.out)
+    n_prob = len(rep.tables["problems"])
+    print(f"wrote {written['report'][0]} and {written['report'][1]} "
+          f"({len(written['figures'])} figure files, {len(written['tables'])} tables); "
+          f"{len(rep.tables['runs'])} runs used, {n_prob} missing/broken listed; "
+          f"{rep.timings['total_compute'] + rep.timings['write']:.1f} s")
+    return 0

@@ -1,0 +1,497 @@
+"""Wire data -> stats -> plots into a report, and write it (Markdown, HTML, PNG, SVG, CSV).
+
+``compute_report`` loads and computes everything and returns a :class:`Report`
+(tables as tidy DataFrames, figures as matplotlib Figures, notes); it writes
+nothing.  ``write_report`` is the only function in bench.report that writes files.
+
+From Python::
+
+    from bench.report.build import compute_report, write_report
+    rep = compute_report("results", reps=50000)
+    rep.tables["aggregate_metrics"]          # tidy DataFrame
+    rep.figures["learning_curves"]           # matplotlib Figure
+    write_report(rep, "reports")
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import io
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from bench.errors import UserError
+
+#: tables that are also written as Markdown files next to their CSV
+MARKDOWN_TABLES = ("aggregate_metrics", "probability_of_improvement", "success_overall", "success_by_parameter",
+                   "score_summary", "episode_summary", "references", "problems")
+
+
+@dataclass
+class Report:
+    runs_dir: Path
+    episodes_path: Path | None
+    settings: dict
+    tables: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
+    notes: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    blocks: list = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------------------------- files
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _write_text(path: Path, text: str) -> None:
+    try:  # the suite's helper, once bench/io.py exists
+        from bench.io import atomic_write_text
+    except ImportError:
+        _atomic_write_bytes(path, text.encode())
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, text)
+
+
+def _figure_bytes(fig, fmt: str) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=110 if fmt == "png" else None, metadata=_fig_metadata(fmt))
+    return buf.getvalue()
+
+
+def _fig_metadata(fmt: str) -> dict:
+    # fixed metadata so that the same data gives the same files
+    if fmt == "svg":
+        return {"Date": None}
+    if fmt == "png":
+        return {"Software": None}
+    return {}
+
+
+# ---------------------------------------------------------------------------------------------- formatting
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and np.isnan(v)):
+        return ""
+    if isinstance(v, (bool, np.bool_)):
+        return str(bool(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        a = abs(float(v))
+        if a == 0:
+            return "0"
+        if a >= 1000:
+            return f"{v:.0f}"
+        if a >= 100:
+            return f"{v:.1f}"
+        return f"{v:.3f}"
+    try:
+        import pandas as pd
+
+        if v is pd.NA:
+            return ""
+    except ImportError:  # pragma: no cover
+        pass
+    return str(v)
+
+
+def _ci(est, lo, hi) -> str:
+    return f"{_fmt(est)} [{_fmt(lo)}, {_fmt(hi)}]"
+
+
+def markdown_table(df, max_rows: int | None = None) -> str:
+    """A GitHub-flavoured Markdown table of ``df`` (values formatted, ``|`` escaped)."""
+    if df is None or not len(df.columns):
+        return "_(empty)_"
+    rows = df if max_rows is None else df.head(max_rows)
+    esc = lambda s: str(s).replace("|", "\\|").replace("\n", " ")
+    lines = ["| " + " | ".join(esc(c) for c in df.columns) + " |",
+             "|" + "|".join("---" for _ in df.columns) + "|"]
+    for r in rows.itertuples(index=False):
+        lines.append("| " + " | ".join(esc(_fmt(v)) for v in r) + " |")
+    if max_rows is not None and len(df) > max_rows:
+        lines.append(f"\n_({len(df) - max_rows} more rows in the CSV)_")
+    return "\n".join(lines)
+
+
+def html_table(df, max_rows: int | None = None) -> str:
+    if df is None or not len(df.columns):
+        return "<p><em>(empty)</em></p>"
+    rows = df if max_rows is None else df.head(max_rows)
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r) + "</tr>"
+                   for r in rows.itertuples(index=False))
+    more = (f"<p><em>({len(df) - max_rows} more rows in the CSV)</em></p>"
+            if max_rows is not None and len(df) > max_rows else "")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>{more}"
+
+
+# ---------------------------------------------------------------------------------------------- compute
+def _display_aggregates(agg):
+    import pandas as pd
+
+    if not len(agg):
+        return agg
+    wide = {}
+    for (algo, metric), g in agg.groupby(["algo", "metric"], sort=False):
+        r = g.iloc[0]
+        wide.setdefault(algo, {"algo": algo, "runs x tasks": f"{r.n_runs} x {r.n_tasks}"})[metric] = _ci(
+            r.estimate, r.lower, r.upper)
+    return pd.DataFrame(list(wide.values()))
+
+
+def _display_poi(poi):
+    import pandas as pd
+
+    return pd.DataFrame({"X": poi["algo_x"], "Y": poi["algo_y"],
+                         "P(X > Y) [95% CI]": [_ci(e, lo, hi) for e, lo, hi in
+                                               zip(poi["estimate"], poi["lower"], poi["upper"])]})
+
+
+def _display_success(s, value_col=None):
+    import pandas as pd
+
+    out = pd.DataFrame({"env": s["env"], "algo": s["algo"]})
+    if value_col:
+        out[value_col] = s["value"]
+    out["successes / episodes"] = [f"{int(k)} / {int(n)}" for k, n in zip(s["successes"], s["episodes"])]
+    out["rate [95% Wilson]"] = [_ci(r, lo, hi) for r, lo, hi in zip(s["rate"], s["lower"], s["upper"])]
+    return out
+
+
+def resolve_episodes(runs_dir: Path, episodes):
+    """``episodes``: a path, ``None`` (look in the default places) or ``False`` (none)."""
+    from bench.report.data import default_episodes_path
+
+    if episodes is False:
+        return None
+    if episodes is None:
+        return default_episodes_path(runs_dir)
+    return Path(episodes)
+
+
+def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 50000, fast_reps: int = 2000,
+                   seed: int = 0, curve_stat: str = "iqm", include_incomplete: bool = False,
+                   max_curve_points: int = 200) -> Report:
+    """Load run folders (and an episodes table), compute every table and figure. Writes nothing.
+
+    ``reps``: bootstrap repetitions for the aggregate metrics.  ``fast_reps``
+    (capped at ``reps``): for probability of improvement, performance profiles and
+    the per-step learning-curve bands, as rliable's README does (2000).
+    """
+    import pandas as pd
+
+    from bench.report import data as D
+    from bench.report import plots as P
+    from bench.report import stats as S
+    from bench.report.references import load_references, reference_table
+
+    if reps < 1 or fast_reps < 1:
+        raise UserError("--reps and --fast-reps must be positive integers (e.g. --reps 50000)")
+    fast_reps = min(fast_reps, reps)
+    t_all = time.perf_counter()
+    timings = {}
+    runs_dir = Path(runs_dir)
+    ep_path = resolve_episodes(runs_dir, episodes)
+    refs = references if isinstance(references, dict) else load_references(references)
+
+    t = time.perf_counter()
+    runset = D.load_runs(runs_dir, include_incomplete=include_incomplete)
+    eps = D.load_episodes(ep_path) if ep_path is not None else None
+    timings["load"] = time.perf_counter() - t
+    if not len(runset.runs) and (eps is None or not len(eps)):
+        n = len(runset.problems)
+        raise UserError(f"no usable run under {runs_dir} ({n} broken or missing); "
+                        "pass --runs the folder `bench train --out` wrote (it holds <env>/<algo>/seed<k>/)")
+
+    rep = Report(runs_dir=runs_dir, episodes_path=ep_path, settings=dict(
+        reps=reps, fast_reps=fast_reps, seed=seed, curve_stat=curve_stat, include_incomplete=include_incomplete,
+        confidence=S.CONFIDENCE))
+    T, F, N = rep.tables, rep.figures, rep.notes
+    T["runs"] = runset.runs
+    T["problems"] = runset.problems
+
+    # learning curves
+    t = time.perf_counter()
+    aligned, N["curves"] = S.align_curves(runset.curves, max_points=max_curve_points)
+    T["curves"] = S.curve_intervals(aligned, stat=curve_stat, reps=fast_reps, seed=seed)
+    timings["curves"] = time.perf_counter() - t
+    if len(T["curves"]):
+        F["learning_curves"] = P.plot_learning_curves(T["curves"])
+
+    # per-run scores, normalisation, aggregates
+    t = time.perf_counter()
+    scores = S.run_scores(runset.curves, eps)
+    envs = sorted(scores["env"].unique())
+    T["references"] = reference_table(refs, envs)
+    scores = S.normalise_scores(scores, refs)
+    T["scores"] = scores
+    T["score_summary"] = S.score_summary(scores)
+    score_dict, tasks, N["aggregates"] = S.score_matrices(scores)
+    rep.settings["tasks"] = tasks
+    timings["scores"] = time.perf_counter() - t
+    if score_dict:
+        t = time.perf_counter()
+        T["aggregate_metrics"] = S.aggregate_metrics(score_dict, reps=reps, seed=seed)
+        timings["aggregate_metrics"] = time.perf_counter() - t
+        F["aggregate_metrics"] = P.plot_aggregate_metrics(T["aggregate_metrics"])
+        t = time.perf_counter()
+        T["performance_profiles"] = S.performance_profiles(score_dict, reps=fast_reps, seed=seed)
+        timings["performance_profiles"] = time.perf_counter() - t
+        F["performance_profiles"] = P.plot_performance_profiles(T["performance_profiles"])
+        if len(score_dict) > 1:
+            t = time.perf_counter()
+            T["probability_of_improvement"] = S.probability_of_improvement(score_dict, reps=fast_reps, seed=seed)
+            timings["probability_of_improvement"] = time.perf_counter() - t
+            F["probability_of_improvement"] = P.plot_probability_of_improvement(T["probability_of_improvement"])
+
+    # test episodes and success by task parameter
+    N["episodes"] = []
+    if eps is not None and len(eps):
+        t = time.perf_counter()
+        T["episode_summary"] = S.episode_summary(eps)
+        if "is_success" in eps and eps["is_success"].notna().any():
+            T["success_overall"] = S.success_overall(eps)
+            frames = []
+            for param in D.task_parameters(eps):
+                s = S.success_by_parameter(eps, param)
+                if len(s):
+                    frames.append(s)
+                    F[f"success_by_{param}"] = P.plot_success_by_parameters(s)
+            if frames:
+                T["success_by_parameter"] = pd.concat(frames, ignore_index=True)
+            else:
+                N["episodes"].append("the episodes table has is_success but no numeric task parameter column")
+        else:
+            N["episodes"].append("the episodes table has no is_success column: no success rates")
+        timings["episodes"] = time.perf_counter() - t
+    timings["total_compute"] = time.perf_counter() - t_all
+    rep.timings = timings
+    rep.blocks = _blocks(rep)
+    return rep
+
+
+# ---------------------------------------------------------------------------------------------- layout
+def _blocks(rep: Report) -> list:
+    """The report as a list of blocks: (kind, payload) with kind in h1 h2 p ul table figure."""
+    import pandas as pd
+
+    T, N, st = rep.tables, rep.notes, rep.settings
+    b = []
+    b.append(("h1", "Benchmark report"))
+    now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    b.append(("ul", [
+        f"runs folder: `{rep.runs_dir}`; episodes table: "
+        + (f"`{rep.episodes_path}`" if rep.episodes_path else "none (scores are last-evaluation means)"),
+        f"generated {now}; {len(T['runs'])} usable runs, {int((~T['problems']['problem'].str.startswith('missing')).sum())}"
+        f" broken or incomplete, {int(T['problems']['problem'].str.startswith('missing').sum())} missing",
+        f"bootstrap: rliable stratified bootstrap over runs (seeds), 95% percentile intervals, "
+        f"{st['reps']} repetitions for aggregate metrics, {st['fast_reps']} for probability of improvement, "
+        f"performance profiles and learning-curve bands; NumPy global RNG seeded {st['seed']} before each estimate",
+    ]))
+
+    # runs and problems
+    b.append(("h2", "Runs"))
+    runs = T["runs"]
+    if len(runs):
+        grid = runs.pivot_table(index="env", columns="algo", values="seed", aggfunc="count", fill_value=0)
+        grid = grid.reset_index()
+        grid.columns.name = None
+        b.append(("p", "Usable runs (status `complete`) per environment and algorithm:"))
+        b.append(("table", grid, "runs_grid"))
+    probs = T["problems"]
+    if len(probs):
+        b.append(("p", f"**{len(probs)} run(s) missing, broken or incomplete** (left out unless stated):"))
+        b.append(("table", probs[["run_dir", "problem"]], "problems"))
+    else:
+        b.append(("p", "No missing or broken runs."))
+
+    # learning curves
+    b.append(("h2", "Learning curves"))
+    if "learning_curves" in rep.figures:
+        stat = st["curve_stat"].upper()
+        b.append(("p", f"Evaluation return (mean over each evaluation's episodes, deterministic policy) against "
+                       f"environment steps; line = {stat} across seeds, band = 95% stratified-bootstrap interval "
+                       f"over seeds (rliable interval estimates, the same seed resample at every step, "
+                       f"{st['fast_reps']} repetitions). Alignment: each seed's curve is linearly interpolated "
+                       "onto the union of the seeds' evaluation steps within the span every seed covers "
+                       "(no extrapolation; where seeds share their evaluation steps the points are the eval.csv "
+                       "means exactly). Data: `tables/curves.csv`."))
+        b.append(("figure", "learning_curves", "Learning curves per environment"))
+    else:
+        b.append(("p", "No evaluation data."))
+    if N.get("curves"):
+        b.append(("ul", N["curves"]))
+
+    # scores and normalisation
+    b.append(("h2", "Scores and normalisation"))
+    src = ("the mean return of its test episodes from the episodes table (runs absent from it: the mean of "
+           "their last evaluation)" if rep.episodes_path else
+           "the mean return of the episodes of its last evaluation in eval.csv")
+    b.append(("p", f"Score per run = {src}. Normalised score = (score - random) / (reference - random): "
+                   "a uniformly random policy scores 0, the named reference return scores 1. References and "
+                   "sources: `bench/data/reference_scores.yaml`."))
+    b.append(("table", T["references"][["env", "random", "reference", "reference_source", "random_note"]],
+              "references"))
+    b.append(("p", "Per environment and algorithm (raw returns across seeds):"))
+    b.append(("table", T["score_summary"], "score_summary"))
+
+    # aggregates
+    b.append(("h2", "Aggregate metrics"))
+    if "aggregate_metrics" in T:
+        b.append(("p", f"Normalised scores on {', '.join(st['tasks'])}. Median and mean of the per-task mean "
+                       "scores, IQM (25% trimmed mean of all runs pooled) and optimality gap (1 - mean of "
+                       "min(score, 1)); lower gap is better. 95% stratified-bootstrap intervals (runs resampled "
+                       f"within each task), rliable `get_interval_estimates`, {st['reps']} repetitions."))
+        b.append(("table", _display_aggregates(T["aggregate_metrics"]), "aggregate_metrics"))
+        b.append(("figure", "aggregate_metrics", "Aggregate metrics with 95% intervals"))
+        b.append(("h2", "Performance profiles"))
+        b.append(("p", "Fraction of runs (all tasks pooled) whose normalised score exceeds tau, with 95% "
+                       f"stratified-bootstrap bands (rliable `create_performance_profile`, {st['fast_reps']} "
+                       "repetitions). Data: `tables/performance_profiles.csv`."))
+        b.append(("figure", "performance_profiles", "Performance profiles"))
+        if "probability_of_improvement" in T:
+            b.append(("h2", "Probability of improvement"))
+            b.append(("p", "P(X > Y): the probability that a run of X scores higher than a run of Y on a random "
+                           "task (Mann-Whitney U / (n_X n_Y) per task, ties count 1/2, averaged over tasks), with "
+                           f"95% independent stratified-bootstrap intervals ({st['fast_reps']} repetitions, "
+                           "rliable's README practice for this metric). P(Y > X) = 1 - P(X > Y)."))
+            b.append(("table", _display_poi(T["probability_of_improvement"]), "probability_of_improvement"))
+            b.append(("figure", "probability_of_improvement", "Probability of improvement"))
+    else:
+        b.append(("p", "No aggregate metrics."))
+    if N.get("aggregates"):
+        b.append(("ul", N["aggregates"]))
+
+    # episodes
+    if rep.episodes_path is not None:
+        b.append(("h2", "Test episodes"))
+        b.append(("p", f"From `{rep.episodes_path}` (`bench evaluate`)."))
+        if "episode_summary" in T:
+            b.append(("table", T["episode_summary"], "episode_summary"))
+        if "success_overall" in T:
+            b.append(("h3", "Success rate"))
+            b.append(("p", "Successes over episodes, pooled over seeds; 95% Wilson score intervals (binomial; "
+                           "they treat episodes as independent, so they do not include between-seed variation)."))
+            b.append(("table", _display_success(T["success_overall"]), "success_overall"))
+        if "success_by_parameter" in T:
+            sp = T["success_by_parameter"]
+            for param, g in sp.groupby("param", sort=True):
+                b.append(("h3", f"Success by {param}"))
+                binned = bool((g["bin_lower"] != g["bin_upper"]).any())
+                b.append(("p", f"Success rate against `{param}`, one line per algorithm, episodes pooled over "
+                               "seeds, 95% Wilson intervals"
+                               + (" (more than 20 distinct values: 10 equal-width bins, plotted at their centres)"
+                                  if binned else " (one point per distinct value)") + "."))
+                b.append(("figure", f"success_by_{param}", f"Success rate by {param}"))
+                b.append(("table", _display_success(g, value_col=param), f"success_by_{param}"))
+        if N.get("episodes"):
+            b.append(("ul", N["episodes"]))
+
+    b.append(("h2", "Files"))
+    b.append(("p", "Tables: `tables/*.csv` (tidy, full precision) and `tables/*.md`; figures: `figures/*.png` and "
+                   "`figures/*.svg`."))
+    del pd
+    return b
+
+
+def render_markdown(rep: Report) -> str:
+    out = []
+    for block in rep.blocks:
+        kind = block[0]
+        if kind in ("h1", "h2", "h3"):
+            out.append("#" * int(kind[1]) + " " + block[1])
+        elif kind == "p":
+            out.append(block[1])
+        elif kind == "ul":
+            out.append("\n".join(f"- {x}" for x in block[1]))
+        elif kind == "table":
+            out.append(markdown_table(block[1], max_rows=200))
+        elif kind == "figure":
+            out.append(f"![{block[2]}](figures/{block[1]}.png)")
+    return "\n\n".join(out) + "\n"
+
+
+def _md_inline(text: str) -> str:
+    import re
+
+    s = html.escape(text)
+    s = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", s)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", s)
+
+
+_CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.6em 0;font-size:.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}
+th{background:#f3f3f3}img{max-width:100%;height:auto}code{background:#f3f3f3;padding:0 3px}figure{margin:1em 0}"""
+
+
+def render_html(rep: Report, pngs: dict) -> str:
+    """Self-contained HTML page: figures embedded as base64 PNG."""
+    out = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>Benchmark report</title>",
+           f"<style>{_CSS}</style></head><body>"]
+    for block in rep.blocks:
+        kind = block[0]
+        if kind in ("h1", "h2", "h3"):
+            out.append(f"<{kind}>{_md_inline(block[1])}</{kind}>")
+        elif kind == "p":
+            out.append(f"<p>{_md_inline(block[1])}</p>")
+        elif kind == "ul":
+            out.append("<ul>" + "".join(f"<li>{_md_inline(x)}</li>" for x in block[1]) + "</ul>")
+        elif kind == "table":
+            out.append(html_table(block[1], max_rows=500))
+        elif kind == "figure":
+            data = base64.b64encode(pngs[block[1]]).decode()
+            out.append(f"<figure><img alt='{html.escape(block[2])}' src='data:image/png;base64,{data}'>"
+                       f"<figcaption>{html.escape(block[2])}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_report(rep: Report, out_dir) -> dict:
+    """Write report.md, report.html, figures/*.png|svg, tables/*.csv (+ .md). Returns {kind: [paths]}."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"cannot create output folder {out} ({exc.strerror}); pass --out a writable folder") from None
+    t = time.perf_counter()
+    written = {"figures": [], "tables": [], "report": []}
+    pngs = {}
+    for name, fig in rep.figures.items():
+        pngs[name] = _figure_bytes(fig, "png")
+        for fmt, data in (("png", pngs[name]), ("svg", _figure_bytes(fig, "svg"))):
+            p = out / "figures" / f"{name}.{fmt}"
+            _atomic_write_bytes(p, data)
+            written["figures"].append(p)
+    for name, df in rep.tables.items():
+        p = out / "tables" / f"{name}.csv"
+        _write_text(p, df.to_csv(index=False))
+        written["tables"].append(p)
+    md_tables = {blk[2]: blk[1] for blk in rep.blocks if blk[0] == "table"}
+    for name in list(MARKDOWN_TABLES) + [k for k in md_tables if k.startswith("success_by_")]:
+        if name in md_tables:
+            p = out / "tables" / f"{name}.md"
+            _write_text(p, markdown_table(md_tables[name]) + "\n")
+            written["tables"].append(p)
+    _write_text(out / "report.md", render_markdown(rep))
+    _write_text(out / "report.html", render_html(rep, pngs))
+    written["report"] += [out / "report.md", out / "report.html"]
+    rep.timings["write"] = time.perf_counter() - t
+    return written
