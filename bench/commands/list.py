@@ -1,0 +1,47 @@
+"""``bench list``: the registered environments and algorithms, with their defaults."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("list", help="list environments, algorithms and presets with their defaults",
+                       description="List the registered environments and algorithms with each one's defaults.")
+    p.add_argument("--algo", help="show the resolved default hyperparameters of this algorithm")
+    p.add_argument("--env", default=None, help="with --algo: for this environment (default: every env)")
+    p.add_argument("--preset", default="tuned", help="preset to resolve with --algo (default: tuned)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from bench.config import available_presets, load_preset, resolve_hyperparams
+    from bench.registry import ALGOS, ENVS, get_algo, get_env
+
+    if args.algo:
+        algo = get_algo(args.algo).name
+        envs = [get_env(args.env).id] if args.env else list(ENVS)
+        for env in envs:
+            try:
+                hp = resolve_hyperparams(algo, env, args.preset)
+            except Exception as exc:  # preset without this pair: say so, go on
+                print(f"{algo} on {env}: {exc}")
+                continue
+            print(f"{algo} on {env} (preset {args.preset}):")
+            for k, v in hp.items():
+                print(f"  {k}: {v}")
+        return 0
+
+    print("Environments (eval every N steps x K episodes; sweepable task parameters):")
+    for e in ENVS.values():
+        params = f"  params: {', '.join(e.task_params)}" if e.task_params else ""
+        print(f"  {e.id:<18} {e.family:<8} eval {e.eval_freq:>6} x {e.eval_episodes:<3} {e.description}{params}")
+    print("  (any other registered Gymnasium id works by name too)")
+    print("\nAlgorithms (class; tuned-preset defaults per env with `bench list --algo NAME`):")
+    for a in ALGOS.values():
+        print(f"  {a.name:<5} {a.kind:<10} {a.class_path:<24} {a.description}")
+    print("\nPresets:")
+    for name in available_presets():
+        print(f"  {name:<8} {load_preset(name).get('description', '')}")
+    return 0

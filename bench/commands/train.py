@@ -1,0 +1,70 @@
+"""``bench train``: train one or several seeds of (algo, env) into run folders."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "train", help="train an algorithm on an environment into run folders",
+        description="Train ALGO on ENV. Each seed writes <out>/<env>/<algo>/seed<k>/ with a manifest, "
+                    "the evaluation curve (eval.csv), SB3's monitor.csv, the final model and checkpoints.")
+    p.add_argument("--algo", required=True, help="algorithm name (see `bench list`)")
+    p.add_argument("--env", required=True, help="environment id (see `bench list`; any Gymnasium id works)")
+    seeds = p.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    seeds.add_argument("--seeds", help="several seeds, e.g. 0-4 or 0,2,5 (run --workers at a time)")
+    p.add_argument("--workers", type=int, default=1, help="parallel processes for --seeds (1 torch thread each)")
+    p.add_argument("--timesteps", type=int, required=True, help="training budget in environment steps")
+    p.add_argument("--preset", default="tuned", help="hyperparameter preset: tuned (default), seed001, seed002")
+    p.add_argument("--hyperparams", type=Path, default=None, metavar="FILE",
+                   help="YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one hyperparameter (repeatable), e.g. --set learning_rate=1e-3")
+    p.add_argument("--out", type=Path, default=Path("results"), help="root of the run folders (default results/)")
+    p.add_argument("--eval-freq", type=int, default=None, help="steps between evaluations (0: none; default per env)")
+    p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default per env)")
+    p.add_argument("--checkpoint-freq", type=int, default=None, help="steps between checkpoints (default: eval freq)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run or extend it to --timesteps")
+    p.add_argument("--force", action="store_true", help="delete an existing run folder and start again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--threads", type=int, default=1, help="torch threads for a single run (default 1)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from bench.config import RunSpec, parse_set
+    from bench.errors import UserError
+    from bench.train import parse_seeds, train, train_many
+
+    if args.resume and args.force:
+        raise UserError("--resume and --force exclude each other: --resume continues a run, --force deletes it")
+    spec = RunSpec(env=args.env, algo=args.algo.lower(), seed=args.seed, timesteps=args.timesteps,
+                   preset=args.preset, hyperparams_file=args.hyperparams, overrides=parse_set(args.set),
+                   out=args.out, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                   checkpoint_freq=args.checkpoint_freq, resume=args.resume, force=args.force,
+                   progress=not args.no_progress, torch_threads=args.threads)
+    if args.seeds is None:
+        result = train(spec)
+        _summary([(spec.seed, str(result.run_dir), result.manifest, None)], result.evals)
+        return 0
+    results = train_many(spec, parse_seeds(args.seeds), args.workers)
+    _summary(results, None)
+    return 1 if any(err for *_x, err in results) else 0
+
+
+def _summary(results, evals) -> None:
+    for seed, run_dir, manifest, err in results:
+        if err:
+            print(f"seed {seed}: FAILED {err}")
+            continue
+        last = ""
+        if evals is not None and len(evals):
+            final = evals[evals["timesteps"] == evals["timesteps"].max()]["return"]
+            last = f", final eval {final.mean():.1f} +- {final.std(ddof=0):.1f} ({len(final)} episodes)"
+        sps = manifest.get("steps_per_s")
+        print(f"seed {seed}: {manifest['status']}, {manifest['steps_done']} steps, "
+              f"{manifest['wall_time_s']:.1f} s ({sps} steps/s){last} -> {run_dir}")
