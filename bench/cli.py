@@ -18,7 +18,7 @@ import sys
 from bench import __version__
 from bench.errors import UserError
 
-COMMANDS = ("list", "train", "evaluate", "report", "tune", "cto", "perf")
+COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf")
 
 
 def build_parser() -> argparse.ArgumentParser:

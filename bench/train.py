@@ -446,31 +446,50 @@ def _train_one(spec: RunSpec) -> tuple[int, str, dict[str, Any] | None, str | No
 
 def train_many(spec: RunSpec, seeds: list[int], workers: int) -> list[tuple[int, str, dict | None, str | None]]:
     """Train ``spec`` for each seed, ``workers`` processes at a time (1 torch thread each)."""
+    return train_specs([replace(spec, seed=s) for s in seeds], workers)
+
+
+def train_specs(specs: list[RunSpec], workers: int) -> list[tuple[int, str, dict | None, str | None]]:
+    """Train every spec, ``workers`` processes at a time; failures are reported, not fatal.
+
+    Every spec is validated (names, hyperparameters, existing folders) before any
+    process starts, so bad input fails at once with nothing written.
+    """
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     if workers < 1:
         raise UserError(f"--workers must be >= 1, got {workers}")
-    specs = [replace(spec, seed=s, progress=spec.progress and workers == 1, torch_threads=1
-                     if workers > 1 else spec.torch_threads) for s in seeds]
-    for s in specs:  # validate everything before starting any process
-        env_entry, _algo, hp = _check_spec(s)
+    specs = [replace(s, progress=s.progress and workers == 1,
+                     torch_threads=1 if workers > 1 else s.torch_threads) for s in specs]
+    for s in specs:
+        _check_spec(s)
         rd = run_dir_for(s)
         if rd.exists() and any(rd.iterdir()) and not (s.resume or s.force):
             raise UserError(f"run folder '{rd}' already exists; pass --resume to continue or extend it, "
                             f"or --force to overwrite it")
-    if workers == 1:
-        return [_train_one(s) for s in specs]
     results = []
+
+    def report(seed, rd, manifest, err, spec):
+        tag = f"{spec.env} {spec.algo} seed {seed}"
+        if err:
+            print(f"{tag}: FAILED {err}", flush=True)
+        else:
+            print(f"{tag}: {manifest['status']} {manifest['steps_done']} steps in "
+                  f"{manifest['wall_time_s']:.1f} s -> {rd}", flush=True)
+
+    if workers == 1:
+        for s in specs:
+            res = _train_one(s)
+            if len(specs) > 1:
+                report(*res, s)
+            results.append(res)
+        return results
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
                              initializer=_worker_init) as pool:
-        futures = [pool.submit(_train_one, s) for s in specs]
+        futures = {pool.submit(_train_one, s): s for s in specs}
         for fut in as_completed(futures):
-            seed, rd, manifest, err = fut.result()
-            if err:
-                print(f"seed {seed}: FAILED {err}")
-            else:
-                print(f"seed {seed}: {manifest['status']} {manifest['steps_done']} steps in "
-                      f"{manifest['wall_time_s']:.1f} s -> {rd}")
-            results.append((seed, rd, manifest, err))
-    return sorted(results)
+            res = fut.result()
+            report(*res, futures[fut])
+            results.append(res)
+    return results
