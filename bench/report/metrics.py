@@ -109,6 +109,8 @@ def wilson_interval(successes, n, z: float = Z95) -> tuple[np.ndarray, np.ndarra
         centre = (p + z * z / (2 * n)) / denom
         half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
         lo, hi = centre - half, centre + half
+    lo = np.where((k == 0) & (n > 0), 0.0, lo)  # exact bounds where round-off would leave 1e-17 / 1 - 1e-16
+    hi = np.where((k == n) & (n > 0), 1.0, hi)
     return np.clip(lo, 0.0, 1.0), np.clip(hi, 0.0, 1.0)
 
 
