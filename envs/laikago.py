@@ -97,6 +97,7 @@ class TermParams:
     min_up_z: float
     min_trunk_height: float
     joint_limit_tolerance: float
+    max_speed: float
     dt: float
 
 
@@ -113,9 +114,15 @@ def apply_block(model: mujoco.MjModel, task: Task) -> None:
     """Resize and place the block geom in ``model`` (no recompilation).
 
     Height 0 moves the block 10 m below the floor, where nothing can touch it.
-    Broad-phase bounds (``geom_rbound``, ``geom_aabb``) are updated too.
+    The collision bounds MuJoCo computed at compile time are updated too:
+    ``geom_rbound``, ``geom_aabb`` and the block's node in the world body's
+    bounding-volume hierarchy (``bvh_aabb``); without the last one the
+    mid-phase keeps testing the compile-time box and misses contacts.
     """
     gid = model.geom("block").id
+    bid = int(model.geom_bodyid[gid])
+    nodes = range(model.body_bvhadr[bid], model.body_bvhadr[bid] + model.body_bvhnum[bid])
+    (node,) = [n for n in nodes if model.bvh_nodeid[n] == gid]
     h = float(task.height)
     if h <= 1e-9:
         half = np.array([0.05, 0.05, 0.05])
@@ -129,11 +136,22 @@ def apply_block(model: mujoco.MjModel, task: Task) -> None:
     model.geom_pos[gid] = pos
     model.geom_rbound[gid] = float(np.linalg.norm(half))
     model.geom_aabb[gid] = np.concatenate([np.zeros(3), half])
+    model.bvh_aabb[node] = np.concatenate([pos, half])  # world body frame = world
+    # refit the ancestors (children come after their parent in the node array)
+    for n in reversed(nodes):
+        c0, c1 = model.bvh_child[n]
+        if c0 < 0:
+            continue
+        boxes = [model.bvh_aabb[c] for c in (c0, c1) if c >= 0]
+        lo = np.min([b[:3] - b[3:] for b in boxes], axis=0)
+        hi = np.max([b[:3] + b[3:] for b in boxes], axis=0)
+        model.bvh_aabb[n] = np.concatenate([(lo + hi) / 2, (hi - lo) / 2])
 
 
 def step_terms(
     x_before: np.ndarray,
     qpos: np.ndarray,
+    qvel: np.ndarray,
     sensordata: np.ndarray,
     action: np.ndarray,
     task: Task,
@@ -142,7 +160,7 @@ def step_terms(
     """Reward terms, termination and success for one control step.
 
     All inputs may carry any leading batch shape: ``x_before`` (...),
-    ``qpos`` (..., 19), ``sensordata`` (..., 16, as left by the last
+    ``qpos`` (..., 19), ``qvel`` (..., 18), ``sensordata`` (..., 16, as left by the last
     ``mj_step`` of the control step), ``action`` (..., 12, clipped).
     Only + - * / and comparisons are used, so scalar and batched calls agree
     bit for bit.
@@ -170,7 +188,9 @@ def step_terms(
     lo, hi = _JOINT_RANGE[:, 0], _JOINT_RANGE[:, 1]
     violation = np.maximum(np.maximum(lo - q, q - hi), 0.0)
     joint_limit = np.any(violation > p.joint_limit_tolerance, axis=-1)
-    nonfinite = ~(np.all(np.isfinite(qpos), axis=-1))
+    # simulation blow-up: non-finite state or a speed no robot can reach
+    finite = np.all(np.isfinite(qpos), axis=-1) & np.all(np.isfinite(qvel), axis=-1)
+    nonfinite = ~finite | np.any(np.abs(qvel) > p.max_speed, axis=-1)
     terminated = overturned | trunk_low | joint_limit | nonfinite
 
     if task.kind == "hurdle":
@@ -293,7 +313,9 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
     (overturned or rolled; 0.3 = tilt over 72.5 deg), the trunk origin is less
     than ``min_trunk_height`` above the surface under it (floor, or block top
     when over the block), any joint is more than ``joint_limit_tolerance`` rad
-    beyond its range, or the state is not finite. Truncated by TimeLimit
+    beyond its range, or the simulation blew up (non-finite state, any
+    qvel component above ``max_speed`` = 100 m/s or rad/s, or a MuJoCo
+    bad-acceleration reset). Truncated by TimeLimit
     (600 steps = 18 s when made through gymnasium.make).
 
     ``info["is_success"]`` (latched once reached): hurdle: trunk origin 2 m
@@ -305,7 +327,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
     ## Arguments
     task, height, x, height_range, x_range, block_width, frame_skip,
     forward_reward_weight, ctrl_cost_weight, orientation_cost_weight,
-    min_up_z, min_trunk_height, joint_limit_tolerance, reset_noise_scale,
+    min_up_z, min_trunk_height, joint_limit_tolerance, max_speed, reset_noise_scale,
     render_mode, width, height_px, camera_name, default_camera_config.
     """
 
@@ -326,6 +348,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         min_up_z: float = 0.3,
         min_trunk_height: float = 0.10,
         joint_limit_tolerance: float = 0.1,
+        max_speed: float = 100.0,
         reset_noise_scale: float = 0.02,
         render_mode: str | None = None,
         width: int = 480,
@@ -338,7 +361,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         utils.EzPickle.__init__(
             self, task, height, x, height_range, x_range, block_width, frame_skip,
             forward_reward_weight, ctrl_cost_weight, orientation_cost_weight, min_up_z,
-            min_trunk_height, joint_limit_tolerance, reset_noise_scale, render_mode, width,
+            min_trunk_height, joint_limit_tolerance, max_speed, reset_noise_scale, render_mode, width,
             height_px, camera_name, default_camera_config,
         )
         self.task_kind = task
@@ -374,7 +397,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         self.observation_space = Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float64)
         self.params = TermParams(
             forward_reward_weight, ctrl_cost_weight, orientation_cost_weight, min_up_z,
-            min_trunk_height, joint_limit_tolerance, self.dt,
+            min_trunk_height, joint_limit_tolerance, max_speed, self.dt,
         )
         self.init_qpos = standing_qpos(self.model)
         self.init_qvel = np.zeros(self.model.nv)
@@ -456,7 +479,8 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         self.data.ctrl[:] = STAND_POSE + ACTION_SCALE * a
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         terms = step_terms(
-            np.asarray(x_before), self.data.qpos, self.data.sensordata, a, self.current_task, self.params
+            np.asarray(x_before), self.data.qpos, self.data.qvel, self.data.sensordata, a,
+            self.current_task, self.params,
         )
         self._prev_action = a
         reward, reward_info = self._get_rew(terms)
@@ -629,7 +653,7 @@ class OpenLoopRollout:
         # group by task (terms depend on the block)
         for t_obj in set(tasks):
             idx = np.array([i for i, t in enumerate(tasks) if t == t_obj])
-            terms = step_terms(qpos[idx, :-1, 0], qpos[idx, 1:], sd[idx], a[idx], t_obj, self.params)
+            terms = step_terms(qpos[idx, :-1, 0], qpos[idx, 1:], qvel[idx, 1:], sd[idx], a[idx], t_obj, self.params)
             for n in out:
                 out[n][idx] = terms[n]
             term[idx] = terms["terminated"]
