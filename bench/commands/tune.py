@@ -1,0 +1,221 @@
+"""``bench tune``: Optuna TPE studies per (algorithm, environment).
+
+Heavy imports (Optuna, torch, SB3, matplotlib) happen inside :func:`run`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from bench.errors import UserError
+
+DESCRIPTION = """\
+Tune an algorithm's hyperparameters on an environment with Optuna's multivariate TPE.
+
+Objective: at every periodic evaluation (deterministic policy, --eval-episodes episodes,
+the same start states each time) each seed's score is its mean episode return; the seeds
+are aggregated (--aggregate mean: mean over seeds; iqm: IQM of all episodes of all seeds);
+the value reported to Optuna (and used for pruning) is the mean of that aggregate over the
+last --objective-window evaluations (default 3). The trial's objective is the last such
+value: the mean of the last 3 evaluations at the end of training, never one noisy
+evaluation. See studies/README.md.
+
+--trials N is the study's total target (COMPLETE + PRUNED trials): rerunning the same
+command continues the study; a larger N extends it. Storage: a journal file
+(studies/bench.journal) by default, or any Optuna RDB URL (postgresql://user@host:port/db).
+"""
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("tune", help="Optuna TPE hyperparameter study (distributed via PostgreSQL)",
+                              description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algo", help="algorithm (see `bench list`)")
+    p.add_argument("--env", help="environment id")
+    p.add_argument("--trials", type=int, help="total number of COMPLETE+PRUNED trials the study should hold")
+    p.add_argument("--timesteps", type=int, help="training steps per trial (per seed)")
+    p.add_argument("--storage", default=None,
+                   help="journal file path, or an RDB URL such as postgresql://user@127.0.0.1:5432/db "
+                        "(default: studies/bench.journal)")
+    p.add_argument("--study-name", default=None, help="study name (default: <algo>-<env>)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes on this machine (1 torch thread each)")
+    p.add_argument("--pruner", default="median", choices=["median", "halving", "none"],
+                   help="median: MedianPruner(5 start-up trials, no pruning before 1/4 of the budget); "
+                        "halving: SuccessiveHalvingPruner(min resource 1/9 of the budget, factor 3)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="first training seed of every trial; also seeds the sampler (default 0)")
+    p.add_argument("--seeds-per-trial", type=int, default=1,
+                   help="seeds trained per trial, in lockstep; their aggregate is reported at each evaluation")
+    p.add_argument("--aggregate", default="mean", choices=["mean", "iqm"], help="how seeds are aggregated")
+    p.add_argument("--objective-window", type=int, default=3,
+                   help="the objective averages this many last evaluations (default 3)")
+    p.add_argument("--preset", default="tuned", help="hyperparameter preset under the sampled values")
+    p.add_argument("--eval-freq", type=int, default=None,
+                   help="steps between evaluations (default: timesteps / 10)")
+    p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default: the env's)")
+    p.add_argument("--space", type=Path, default=None,
+                   help="YAML search space layered over studies/<algo>.yaml (replace: true to start empty)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
+                   help="fix a hyperparameter in every trial (removes it from the space); repeatable")
+    p.add_argument("--out", type=Path, default=Path("results"),
+                   help="run folders go to <out>/<env>/<algo>/tune-<study>/trial<N>/seed<k>")
+    p.add_argument("--report-dir", type=Path, default=Path("reports/tune"),
+                   help="study reports go to <report-dir>/<study>/, env tables to <report-dir>/<env>/")
+    p.add_argument("--report-only", action="store_true",
+                   help="write the reports (of --study-name, or of every study on --env) without tuning")
+    p.add_argument("--final-test", action="store_true",
+                   help="after tuning, retrain the best configuration and record its test rewards (Table 2)")
+    p.add_argument("--final-timesteps", type=int, default=None, help="budget of the final retraining "
+                   "(default: --timesteps)")
+    p.add_argument("--test-episodes", type=int, default=10, help="test episodes of the final test (default 10)")
+    p.add_argument("--heartbeat", type=int, default=30,
+                   help="RDB storage: seconds between trial heartbeats; a trial is failed and retried "
+                        "after 4 missed heartbeats (default 30)")
+    p.add_argument("--keep-checkpoints", action="store_true", help="keep trials' checkpoints/ folders")
+    p.set_defaults(func=run)
+
+
+def _settings(args, space):
+    from bench.config import resolve_hyperparams
+    from bench.registry import get_algo, get_env
+    from bench.tune.objective import TuneSettings
+
+    algo = get_algo(args.algo).name
+    env = get_env(args.env).id
+    eval_freq = args.eval_freq if args.eval_freq is not None else max(1, args.timesteps // 10)
+    if eval_freq <= 0 or eval_freq > args.timesteps:
+        raise UserError(f"--eval-freq must be in 1..--timesteps ({args.timesteps}) so trials have evaluations "
+                        f"to report, got {eval_freq}")
+    base = resolve_hyperparams(algo, env, args.preset)
+    return TuneSettings(algo=algo, env=env, timesteps=args.timesteps,
+                        seeds=list(range(args.seed, args.seed + args.seeds_per_trial)), out=args.out,
+                        study_name=args.study_name or f"{algo}-{env}", preset=args.preset, eval_freq=eval_freq,
+                        eval_episodes=args.eval_episodes, aggregate=args.aggregate, window=args.objective_window,
+                        keep_checkpoints=args.keep_checkpoints, base_hp=base)
+
+
+def _check_numbers(args) -> None:
+    for flag, value, lo in [("--trials", args.trials, 1), ("--timesteps", args.timesteps, 1),
+                            ("--workers", args.workers, 1), ("--seeds-per-trial", args.seeds_per_trial, 1),
+                            ("--objective-window", args.objective_window, 1), ("--test-episodes", args.test_episodes, 1),
+                            ("--heartbeat", args.heartbeat, 1)]:
+        if value is None:
+            raise UserError(f"{flag} is required (e.g. bench tune --algo ppo --env Hopper-v5 --trials 20 "
+                            f"--timesteps 100000)")
+        if value < lo:
+            raise UserError(f"{flag} must be >= {lo}, got {value}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {args.seed}")
+    if args.eval_episodes is not None and args.eval_episodes < 1:
+        raise UserError(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
+
+
+def _space(args, algo: str):
+    from bench.config import parse_set, resolve_hyperparams
+    from bench.tune.space import load_space, midpoint
+
+    space = load_space(algo, args.space)
+    fixed = parse_set(args.set)
+    for key in fixed:
+        space.params.pop(key, None)
+    space.fixed.update(fixed)
+    if not space.params:
+        raise UserError("every parameter of the search space is fixed by --set; leave at least one to tune")
+    # unknown keys / bad types in the space fail now, before any worker starts
+    base = resolve_hyperparams(algo, args.env, args.preset)
+    resolve_hyperparams(algo, args.env, args.preset, None, midpoint(space, base))
+    return space
+
+
+def report(args, env: str | None, study_name: str | None) -> list[Path]:
+    import optuna
+
+    from bench.tune.report import write_env_tables, write_study_report
+    from bench.tune.storage import describe, open_storage
+
+    storage = open_storage(args.storage, args.heartbeat)
+    summaries = optuna.get_all_study_summaries(storage, include_best_trial=False)
+    chosen = [s for s in summaries if (study_name and s.study_name == study_name)
+              or (not study_name and s.user_attrs.get("env") == env)]
+    if not chosen:
+        raise UserError(f"no study {'named ' + repr(study_name) if study_name else 'for env ' + repr(env)} in "
+                        f"{describe(args.storage)}; run bench tune first or pass --storage")
+    written: list[Path] = []
+    studies = {}
+    for s in chosen:
+        study = optuna.load_study(study_name=s.study_name, storage=storage)
+        written += write_study_report(study, args.report_dir / s.study_name)
+        studies.setdefault(s.user_attrs.get("env"), []).append(study)
+    import pandas as pd
+
+    for env_id, group in studies.items():
+        per_algo = {}
+        for study in sorted(group, key=lambda st: len(st.get_trials(deepcopy=False))):
+            per_algo[study.user_attrs["algo"]] = study  # the study with most trials wins per algo
+        tests = {}
+        for algo, study in per_algo.items():
+            f = args.report_dir / study.study_name / "test_rewards.csv"
+            if f.is_file():
+                tests[algo] = pd.read_csv(f)
+        written += write_env_tables(per_algo, env_id, args.report_dir / env_id, tests)
+    return written
+
+
+def run(args) -> int:
+    import time
+
+    from bench.tune.storage import describe
+    from bench.tune.study import counts, open_study, run_workers
+
+    if args.report_only:
+        if not (args.study_name or args.env) and not args.algo:
+            raise UserError("--report-only needs --study-name NAME or --env ENV")
+        name = args.study_name or (f"{args.algo}-{args.env}" if args.algo and args.env else None)
+        if name is None and args.env:
+            from bench.registry import get_env
+
+            args.env = get_env(args.env).id
+        written = report(args, args.env, name)
+        print(f"wrote {len(written)} files under {args.report_dir}")
+        return 0
+    if not args.algo or not args.env:
+        raise UserError("--algo and --env are required (e.g. bench tune --algo ppo --env Hopper-v5 "
+                        "--trials 20 --timesteps 100000)")
+    _check_numbers(args)
+    from bench.registry import get_algo
+
+    space = _space(args, get_algo(args.algo).name)
+    settings = _settings(args, space)
+    study = open_study(args.storage, settings.study_name, settings, space, heartbeat_s=args.heartbeat)
+    c = counts(study)
+    print(f"study {settings.study_name} in {describe(args.storage)}: {c['COMPLETE']} complete, "
+          f"{c['PRUNED']} pruned, {c['FAIL']} failed, {c['RUNNING']} running; target {args.trials}")
+    t0 = time.perf_counter()
+    done = run_workers(args.workers, url=args.storage, settings=settings, space=space, n_trials=args.trials,
+                       pruner_name=args.pruner, seed=args.seed, heartbeat_s=args.heartbeat)
+    wall = time.perf_counter() - t0
+    c = counts(study)
+    print(f"this run: {done.get('COMPLETE', 0)} complete, {done.get('PRUNED', 0)} pruned, "
+          f"{done.get('FAIL', 0)} failed in {wall:.1f} s; study: {c['COMPLETE']} complete, {c['PRUNED']} pruned, "
+          f"{c['FAIL']} failed")
+    written = report(args, None, settings.study_name)
+    folder = args.report_dir / settings.study_name
+    from bench.tune.report import best_trial
+
+    best = best_trial(study)
+    if best is not None:
+        print(f"best: trial {best.number} objective {best.value:.4g}; hyperparameters -> {folder / 'best.yaml'}")
+    else:
+        print("no trial completed yet: no best.yaml")
+    if args.final_test:
+        if best is None:
+            raise UserError("--final-test needs at least one complete trial; run more --trials")
+        from bench.tune.final import final_test
+
+        df = final_test(study, folder / "best.yaml", args.out, args.final_timesteps or args.timesteps,
+                        max(settings.seeds) + 1, args.test_episodes, folder)
+        print(f"final test ({args.test_episodes} episodes): mean {df['return'].mean():.4g} "
+              f"-> {folder / 'test_rewards.csv'}")
+        written = report(args, None, settings.study_name)
+    print(f"report: {len(written)} files under {args.report_dir}")
+    return 0

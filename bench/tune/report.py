@@ -1,0 +1,309 @@
+"""Study reports: trials table, best file, figures and seed 001's tables.
+
+Three layers, as elsewhere in the suite: tidy tables from a study
+(:func:`trials_frame`), plots that take and return an Axes, and
+:func:`write_study_report` / :func:`write_env_tables`, the only functions
+that write files.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from bench.io import atomic_path, atomic_write_csv, atomic_write_text
+
+# Seed 001's Table 1 rows first, then anything else any study tuned.
+TABLE1_ROWS = [("learning_rate", "Learning rate (η)"), ("gamma", "Discount factor (γ)"),
+               ("gae_lambda", "GAE parameter (λ)"), ("ent_coef", "Entropy coef. (β)"),
+               ("tau", "Polyak update (τ)")]
+
+
+# ------------------------------------------------------------------------ tables
+def trials_frame(study):
+    """One row per trial: number, state, value, params..., reasons, run folder."""
+    import pandas as pd
+
+    rows = []
+    for t in study.get_trials(deepcopy=False):
+        last = max(t.intermediate_values) if t.intermediate_values else None
+        row = {"number": t.number, "state": t.state.name, "value": t.value,
+               "last_step": last, "last_intermediate": t.intermediate_values.get(last) if last is not None else None,
+               "duration_s": t.duration.total_seconds() if t.duration else None}
+        row.update({f"params_{k}": v for k, v in t.params.items()})
+        row["reason"] = t.user_attrs.get("prune_reason") or t.user_attrs.get("fail_reason")
+        row["run_dir"] = t.user_attrs.get("run_dir")
+        row["retried_from"] = t.user_attrs.get("retried_from", t.system_attrs.get("failed_trial"))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def best_trial(study):
+    from optuna.trial import TrialState
+
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    return max(done, key=lambda t: t.value) if done else None
+
+
+def best_file_data(study, trial=None) -> dict[str, Any]:
+    """What best.yaml holds: metadata and ``hyperparams`` (preset layers + the trial's values)."""
+    from bench.config import algo_schema, resolve_hyperparams
+
+    trial = trial or best_trial(study)
+    a = study.user_attrs
+    hp = resolve_hyperparams(a["algo"], a["env"], a.get("preset", "tuned"), None, trial.user_attrs["hyperparams"])
+    schema = algo_schema(a["algo"])
+    keep = {k: v for k, v in hp.items() if v != schema[k][1] or k in trial.user_attrs["hyperparams"]}
+    return {
+        "study": study.study_name, "algo": a["algo"], "env": a["env"], "trial": trial.number,
+        "value": float(trial.value), "objective": a.get("objective"), "timesteps": a.get("timesteps"),
+        "seeds": a.get("seeds"), "preset": a.get("preset"), "suite_version": a.get("suite_version"),
+        "tuned": sorted(trial.params), "hyperparams": keep,
+    }
+
+
+def write_best_file(study, path: Path) -> Path | None:
+    if best_trial(study) is None:
+        return None
+    data = best_file_data(study)
+    head = (f"# Best trial of Optuna study '{data['study']}' (bench tune). Train it with:\n"
+            f"#   bench train --algo {data['algo']} --env {data['env']} --hyperparams {path}\n"
+            f"# 'hyperparams' = preset '{data['preset']}' + the trial's fixed and sampled values.\n")
+    atomic_write_text(path, head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
+    return path
+
+
+def fmt(v: Any) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return str(v)
+    if isinstance(v, int):
+        return str(v)
+    if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e5):
+        return f"{v:.2e}"
+    return f"{v:.5g}"
+
+
+def table1(studies: dict[str, Any]):
+    """Seed 001 Table 1: rows = hyperparameters, one column per algorithm (best trial's values)."""
+    import pandas as pd
+
+    cols: dict[str, dict[str, Any]] = {}
+    extra: list[str] = []
+    for algo, study in studies.items():
+        t = best_trial(study)
+        if t is None:
+            continue
+        hp = t.user_attrs.get("hyperparams") or t.params
+        col = {k: hp.get(k) for k in t.params}
+        col["best objective"] = t.value
+        col["trials (complete/pruned/failed)"] = "{COMPLETE}/{PRUNED}/{FAIL}".format(**_counts(study))
+        cols[algo.upper()] = col
+        extra += [k for k in t.params if k not in dict(TABLE1_ROWS) and k not in extra]
+    names = dict(TABLE1_ROWS)
+    index = [k for k, _ in TABLE1_ROWS] + sorted(extra) + ["best objective", "trials (complete/pruned/failed)"]
+    df = pd.DataFrame({a: [c.get(k) for k in index] for a, c in cols.items()},
+                      index=[names.get(k, k) for k in index])
+    df.index.name = "Hyperparameter"
+    return df
+
+
+def _counts(study) -> dict[str, int]:
+    from bench.tune.study import counts
+
+    return counts(study)
+
+
+def to_markdown(df, floatfmt=fmt) -> str:
+    head = [df.index.name or ""] + [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] * len(head)) + "|"]
+    for idx, row in df.iterrows():
+        lines.append("| " + " | ".join([str(idx)] + [floatfmt(v) for v in row]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def to_latex(df, caption: str, floatfmt=fmt) -> str:
+    def esc(s: str) -> str:
+        for a, b in [("\\", r"\textbackslash{}"), ("_", r"\_"), ("%", r"\%"), ("&", r"\&"), ("#", r"\#"),
+                     ("η", r"$\eta$"), ("γ", r"$\gamma$"), ("λ", r"$\lambda$"), ("β", r"$\beta$"),
+                     ("τ", r"$\tau$")]:
+            s = s.replace(a, b)
+        return s
+
+    cols = "l" + "r" * len(df.columns)
+    lines = [r"\begin{table}[t]", r"\centering", f"\\caption{{{esc(caption)}}}", f"\\begin{{tabular}}{{{cols}}}",
+             r"\hline", " & ".join([esc(df.index.name or "")] + [esc(str(c)) for c in df.columns]) + r" \\",
+             r"\hline"]
+    for idx, row in df.iterrows():
+        lines.append(" & ".join([esc(str(idx))] + [esc(floatfmt(v)) for v in row]) + r" \\")
+    lines += [r"\hline", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(df, stem: Path, caption: str) -> list[Path]:
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_csv(stem.with_suffix(".csv"), df.reset_index())
+    atomic_write_text(stem.with_suffix(".md"), f"{caption}\n\n" + to_markdown(df))
+    atomic_write_text(stem.with_suffix(".tex"), to_latex(df, caption))
+    return [stem.with_suffix(s) for s in (".csv", ".md", ".tex")]
+
+
+# ------------------------------------------------------------------------- plots
+def plot_history(df, ax=None):
+    """Objective of each trial (pruned: last intermediate value, marked x) and the best so far."""
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    done = df[df["state"] == "COMPLETE"].sort_values("number")
+    pruned = df[df["state"] == "PRUNED"]
+    ax.scatter(done["number"], done["value"], s=18, label="complete")
+    if len(pruned):
+        ax.scatter(pruned["number"], pruned["last_intermediate"], marker="x", s=18, color="grey",
+                   label="pruned (last intermediate)")
+    if len(done):
+        ax.step(done["number"], done["value"].cummax(), where="post", color="C3", label="best so far")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("objective")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_contour(study, x: str = "learning_rate", y: str = "gamma", ax=None):
+    """Seed 001 Figures 2-5: objective over (x, y), Optuna's contour (log axes where sampled so)."""
+    import matplotlib.pyplot as plt
+    import optuna
+
+    from optuna.trial import TrialState
+
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if len(done) >= 2 and all(x in t.params and y in t.params for t in done):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ax = optuna.visualization.matplotlib.plot_contour(study, params=[x, y])
+        ax.set_title(f"{study.study_name}: objective over {x} x {y}")
+        return ax
+    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    ax.text(0.5, 0.5, f"need >= 2 complete trials with {x} and {y}", ha="center", transform=ax.transAxes)
+    return ax
+
+
+def importances(study) -> tuple[dict[str, float], str]:
+    """Hyperparameter importances and the evaluator's name; ({}, name) when too few trials.
+
+    fANOVA (Optuna's default, fixed seed) when scikit-learn is installed, else
+    PED-ANOVA (Optuna's, no extra dependency)."""
+    import optuna
+
+    try:
+        import sklearn  # noqa: F401
+
+        evaluator, name = optuna.importance.FanovaImportanceEvaluator(seed=0), "fANOVA"
+    except ImportError:
+        evaluator, name = optuna.importance.PedAnovaImportanceEvaluator(), "PED-ANOVA"
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return dict(optuna.importance.get_param_importances(study, evaluator=evaluator)), name
+    except (RuntimeError, ValueError, ZeroDivisionError):
+        return {}, name
+
+
+def plot_importances(imp: dict[str, float], ax=None, evaluator: str = "fANOVA"):
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    names = list(imp)[::-1]
+    ax.barh(names, [imp[n] for n in names])
+    ax.set_xlabel(f"importance ({evaluator})")
+    if not imp:
+        ax.text(0.5, 0.5, "too few complete trials", ha="center", transform=ax.transAxes)
+    return ax
+
+
+def _save(ax, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig = ax.get_figure()
+    fig.tight_layout()
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return path
+
+
+# --------------------------------------------------------------------- the writers
+def write_study_report(study, folder: Path) -> list[Path]:
+    """trials.csv, best.yaml, history.png, contour_lr_gamma.png, importances.{png,csv}, summary.md."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    folder.mkdir(parents=True, exist_ok=True)
+    df = trials_frame(study)
+    written = []
+    atomic_write_csv(folder / "trials.csv", df)
+    written.append(folder / "trials.csv")
+    best = write_best_file(study, folder / "best.yaml")
+    if best:
+        written.append(best)
+    written.append(_save(plot_history(df), folder / "history.png"))
+    params = set().union(*[set(t.params) for t in study.get_trials(deepcopy=False)]) if len(df) else set()
+    y = "gamma" if "gamma" in params else next(iter(sorted(params - {"learning_rate"})), "gamma")
+    written.append(_save(plot_contour(study, "learning_rate", y), folder / f"contour_learning_rate_{y}.png"))
+    imp, evaluator = importances(study)
+    atomic_write_csv(folder / "importances.csv", pd.DataFrame({"param": list(imp), "importance": list(imp.values()),
+                                                               "evaluator": evaluator}))
+    written += [folder / "importances.csv", _save(plot_importances(imp, evaluator=evaluator), folder / "importances.png")]
+    written.append(_write_summary(study, df, imp, folder / "summary.md", evaluator))
+    return written
+
+
+def _write_summary(study, df, imp, path: Path, evaluator: str = "fANOVA") -> Path:
+    a = study.user_attrs
+    c = _counts(study)
+    t = best_trial(study)
+    lines = [f"# Study {study.study_name}", "",
+             f"- algo {a.get('algo')}, env {a.get('env')}, {a.get('timesteps')} steps per trial, "
+             f"seeds {a.get('seeds')}, preset {a.get('preset')}",
+             f"- objective: {a.get('objective')}",
+             f"- trials: {c['COMPLETE']} complete, {c['PRUNED']} pruned, {c['FAIL']} failed, "
+             f"{c['RUNNING']} running",
+             f"- wall time of trials: {df['duration_s'].sum():.0f} s (sum over trials)" if len(df) else "- no trials"]
+    if t is not None:
+        lines += [f"- best: trial {t.number}, objective {t.value:.4g}", "", "| param | value |", "|---|---|"]
+        lines += [f"| {k} | {fmt(v)} |" for k, v in t.params.items()]
+    if imp:
+        lines += ["", f"Importances ({evaluator}): " + ", ".join(f"{k} {v:.2f}" for k, v in imp.items())]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path
+
+
+def test_table(tests: dict[str, Any]):
+    """Seed 001 Table 2: Test-1..Test-n rows, one column per algorithm, then the mean."""
+    import pandas as pd
+
+    n = max((len(v) for v in tests.values()), default=0)
+    df = pd.DataFrame({a.upper(): list(v["return"]) + [np.nan] * (n - len(v)) for a, v in tests.items()},
+                      index=[f"Test-{i + 1}" for i in range(n)])
+    df.loc[f"Mean (1-{n})"] = df.mean()
+    df.index.name = "Test N"
+    return df
+
+
+def write_env_tables(studies: dict[str, Any], env: str, folder: Path, tests: dict[str, Any] | None = None) -> list[Path]:
+    written = write_table(table1(studies), folder / "table1_hyperparams",
+                          f"Optimal hyperparameters found by TPE on {env} (best trial per algorithm).")
+    if tests:
+        written += write_table(test_table(tests), folder / "table2_test_rewards",
+                               f"Test rewards of the retrained best configurations on {env}.")
+    return written

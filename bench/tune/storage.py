@@ -1,0 +1,156 @@
+"""Where studies live: an Optuna storage from a URL or a path.
+
+* no ``--storage``: a journal file, ``studies/bench.journal`` (Optuna's
+  ``JournalStorage`` + ``JournalFileBackend``; several processes on one machine
+  share it through a lock file beside it);
+* a path (or ``journal:PATH``): a journal file at that path;
+* any SQLAlchemy URL (``postgresql://``, ``mysql://``, ``sqlite:///``):
+  ``RDBStorage`` with heartbeats, so a trial whose worker died (SIGKILL, power
+  loss) is marked FAIL once its heartbeat is older than the grace period, and
+  ``RetryFailedTrialCallback`` enqueues it again with the same parameters.
+
+Journal storage has no heartbeat in Optuna 5.1, so for it the suite records
+each trial's host and process id (user attributes ``host``, ``pid``) and fails
+(and re-enqueues) RUNNING trials whose process is gone on this host: see
+:func:`fail_dead_local_trials`.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from pathlib import Path
+from typing import Any
+
+from bench.errors import UserError
+from bench.tune.space import studies_dir
+
+RDB_SCHEMES = ("postgresql", "postgres", "mysql", "sqlite", "mariadb", "oracle", "mssql")
+DEFAULT_HEARTBEAT_S = 30
+RETRY_ATTR = "retried_from"
+
+
+def default_journal() -> Path:
+    return studies_dir() / "bench.journal"
+
+
+def is_rdb(url: str) -> bool:
+    return url.split(":", 1)[0].split("+", 1)[0].lower() in RDB_SCHEMES
+
+
+def describe(url: str | None) -> str:
+    """The URL without its password, for messages and logs."""
+    if not url:
+        return f"journal file {default_journal()}"
+    if is_rdb(url) and "@" in url:
+        scheme, rest = url.split("://", 1)
+        creds, host = rest.rsplit("@", 1)
+        user = creds.split(":", 1)[0]
+        return f"{scheme}://{user}:***@{host}" if ":" in creds else url
+    return url
+
+
+def normalise_url(url: str) -> str:
+    """``postgresql://`` -> ``postgresql+psycopg://`` (psycopg 3; SQLAlchemy's default is psycopg2)."""
+    scheme, sep, rest = url.partition("://")
+    if scheme in ("postgresql", "postgres") and sep:
+        return f"postgresql+psycopg://{rest}"
+    return url
+
+
+def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
+    """An Optuna storage for ``url`` (see the module docstring); UserError when unreachable."""
+    import optuna
+    from optuna.storages import JournalStorage, RDBStorage, RetryFailedTrialCallback
+    from optuna.storages.journal import JournalFileBackend
+
+    if url and is_rdb(url):
+        try:
+            return RDBStorage(
+                normalise_url(url),
+                engine_kwargs={"pool_pre_ping": True, **_connect_timeout(url)},
+                heartbeat_interval=heartbeat_s,
+                grace_period=4 * heartbeat_s,
+                failed_trial_callback=RetryFailedTrialCallback(max_retry=3, inherit_intermediate_values=False),
+            )
+        except ModuleNotFoundError as exc:
+            raise UserError(f"storage {describe(url)} needs the Python package '{exc.name}'; "
+                            f"pip install it (PostgreSQL: psycopg[binary])") from None
+        except Exception as exc:  # sqlalchemy OperationalError, ArgumentError, ...
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise UserError(f"cannot open storage {describe(url)}: {first[:300]}; "
+                            f"check that the server is running and the URL is right") from None
+    path = Path(url[len("journal:"):] if url and url.startswith("journal:") else (url or default_journal()))
+    if "://" in str(path):
+        raise UserError(f"storage URL '{describe(str(path))}' has an unsupported scheme; use a journal file path "
+                        f"or one of {', '.join(s + '://' for s in RDB_SCHEMES[:3])}...")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    except OSError as exc:
+        raise UserError(f"cannot open journal storage '{path}' ({exc.strerror or exc}); "
+                        f"choose a writable --storage path") from None
+    except optuna.exceptions.OptunaError as exc:
+        raise UserError(f"cannot open journal storage '{path}': {exc}") from None
+
+
+def _connect_timeout(url: str) -> dict[str, Any]:
+    if url.startswith(("postgresql", "postgres")):
+        return {"connect_args": {"connect_timeout": 10}}
+    return {}
+
+
+def has_heartbeat(storage) -> bool:
+    from optuna.storages._heartbeat import is_heartbeat_enabled
+
+    return is_heartbeat_enabled(storage)
+
+
+# ------------------------------------------------- dead workers on journal storage
+def worker_identity() -> dict[str, Any]:
+    return {"host": socket.gethostname(), "pid": os.getpid()}
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    # a zombie (killed child not yet reaped) is dead too
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+def fail_dead_local_trials(study) -> list[int]:
+    """RUNNING trials of this host whose process is gone: FAIL them and enqueue a retry.
+
+    This is what RDBStorage's heartbeat + RetryFailedTrialCallback do, for
+    storages without a heartbeat (journal files are local to one machine).
+    Returns the numbers of the trials failed.
+    """
+    from optuna.trial import TrialState
+
+    host = socket.gethostname()
+    failed = []
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if t.user_attrs.get("host") != host or not t.user_attrs.get("pid"):
+            continue
+        if _pid_alive(int(t.user_attrs["pid"])):
+            continue
+        try:
+            study._storage.set_trial_user_attr(t._trial_id, "fail_reason",
+                                               f"worker process {t.user_attrs['pid']} on {host} died mid-trial")
+            if not study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL):
+                continue
+        except Exception:  # noqa: BLE001 - another worker failed it first
+            continue
+        failed.append(t.number)
+        retry_of = t.system_attrs.get("failed_trial", t.number)
+        study.enqueue_trial(t.params, user_attrs={RETRY_ATTR: t.number, "retry_of_original": retry_of},
+                            skip_if_exists=False)
+    return failed

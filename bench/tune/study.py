@@ -1,0 +1,224 @@
+"""Studies: create or load (checking they belong to this algo/env), and run workers.
+
+``--trials N`` is the study's *total* target: a study is done when N trials are
+COMPLETE or PRUNED.  Rerunning the same command continues an unfinished study
+and does nothing for a finished one; pass a larger N to extend it.  FAILED
+trials (errors, dead workers) do not count; a trial whose worker died is
+retried with the same parameters (RDB heartbeats + RetryFailedTrialCallback, or
+the journal's dead-process check).
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import sys
+import time
+import zlib
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from bench import __version__
+from bench.errors import UserError
+from bench.tune.objective import TrialError, TuneSettings, make_objective
+from bench.tune.space import Space
+from bench.tune.storage import describe, fail_dead_local_trials, has_heartbeat, open_storage
+
+# study user attributes that must match when a study is continued
+IDENTITY_KEYS = ("algo", "env", "timesteps", "seeds_per_trial", "aggregate", "objective_window")
+MAX_CONSECUTIVE_ERRORS = 3
+
+
+def pruner_for(name: str, timesteps: int):
+    import optuna
+
+    if name == "median":
+        # no pruning on the first 5 trials nor before a quarter of the budget
+        return optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=timesteps // 4)
+    if name == "halving":
+        return optuna.pruners.SuccessiveHalvingPruner(min_resource=max(1, timesteps // 9), reduction_factor=3)
+    if name == "none":
+        return optuna.pruners.NopPruner()
+    raise UserError(f"--pruner must be median, halving or none, got '{name}'")
+
+
+def sampler_for(seed: int | None, n_existing: int, worker: int):
+    """Multivariate TPE; the seed mixes in the study's size and the worker index so that
+    resumed studies and parallel workers do not repeat each other's random start-up trials."""
+    import optuna
+
+    if seed is None:
+        s = None
+    elif n_existing == 0 and worker == 0:
+        s = seed
+    else:
+        s = zlib.crc32(f"{seed}/{n_existing}/{worker}/{os.getpid()}".encode())
+    return optuna.samplers.TPESampler(multivariate=True, group=True, constant_liar=True, seed=s,
+                                      n_startup_trials=5)
+
+
+def study_attrs(settings: TuneSettings, space: Space) -> dict[str, Any]:
+    return {"algo": settings.algo, "env": settings.env, "timesteps": settings.timesteps,
+            "seeds_per_trial": len(settings.seeds), "aggregate": settings.aggregate,
+            "objective_window": settings.window, "seeds": settings.seeds, "preset": settings.preset,
+            "eval_freq": settings.eval_freq, "eval_episodes": settings.eval_episodes,
+            "objective": objective_text(settings), "space": space.to_dict(),
+            "suite_version": __version__}
+
+
+def objective_text(settings: TuneSettings) -> str:
+    agg = "mean over seeds of the mean episode return" if settings.aggregate == "mean" else \
+        "IQM of all episodes of all seeds"
+    return (f"mean over the last {settings.window} evaluations of the {agg} "
+            f"({len(settings.seeds)} seed(s), deterministic evaluation)")
+
+
+def open_study(url: str | None, name: str, settings: TuneSettings | None, space: Space | None,
+               pruner=None, sampler=None, heartbeat_s: int = 30, create: bool = True):
+    """Load study ``name`` (creating it if ``create``); UserError if it belongs to another algo/env."""
+    import optuna
+
+    storage = open_storage(url, heartbeat_s)
+    try:
+        study = optuna.load_study(study_name=name, storage=storage, pruner=pruner, sampler=sampler)
+    except KeyError:
+        if not create:
+            names = [s.study_name for s in optuna.get_all_study_summaries(storage, include_best_trial=False)]
+            raise UserError(f"no study '{name}' in {describe(url)}; studies there: "
+                            f"{', '.join(names) or 'none'}") from None
+        study = optuna.create_study(study_name=name, storage=storage, direction="maximize",
+                                    pruner=pruner, sampler=sampler, load_if_exists=True)
+        if not study.user_attrs:
+            for key, value in study_attrs(settings, space).items():
+                study.set_user_attr(key, value)
+    if settings is not None:
+        check_identity(study, settings, url)
+    return study
+
+
+def check_identity(study, settings: TuneSettings, url: str | None) -> None:
+    want = {"algo": settings.algo, "env": settings.env, "timesteps": settings.timesteps,
+            "seeds_per_trial": len(settings.seeds), "aggregate": settings.aggregate,
+            "objective_window": settings.window}
+    have = study.user_attrs
+    if not have:
+        raise UserError(f"study '{study.study_name}' in {describe(url)} was not made by bench tune "
+                        f"(no algo/env attributes); choose another --study-name")
+    flags = {"seeds_per_trial": "--seeds-per-trial", "objective_window": "--objective-window"}
+    for key in IDENTITY_KEYS:
+        if key in have and have[key] != want[key]:
+            raise UserError(f"study '{study.study_name}' exists for {key} {have[key]!r}, not {want[key]!r}; "
+                            f"use {flags.get(key, '--' + key)} {have[key]} to continue it, or another "
+                            f"--study-name")
+
+
+def counts(study) -> dict[str, int]:
+    from optuna.trial import TrialState
+
+    out = {s.name: 0 for s in TrialState}
+    for t in study.get_trials(deepcopy=False):
+        out[t.state.name] += 1
+    return out
+
+
+def run_worker(url: str | None, settings: TuneSettings, space: Space, n_trials: int, pruner_name: str,
+               seed: int | None, worker: int = 0, heartbeat_s: int = 30, train_fn=None,
+               log=print) -> dict[str, int]:
+    """Run trials until the study holds ``n_trials`` COMPLETE+PRUNED trials. Returns what this worker did."""
+    import optuna
+
+    import warnings
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    study = open_study(url, settings.study_name, settings, space, pruner_for(pruner_name, settings.timesteps),
+                       heartbeat_s=heartbeat_s)
+    study.sampler = sampler_for(seed, len(study.get_trials(deepcopy=False)), worker)
+    objective = make_objective(settings, space, train_fn)
+    heartbeat = has_heartbeat(study._storage)
+    done = {"COMPLETE": 0, "PRUNED": 0, "FAIL": 0}
+    errors_in_a_row = 0
+    waited = 0.0
+    while True:
+        if not heartbeat:
+            for number in fail_dead_local_trials(study):
+                log(f"[worker {worker}] trial {number}: its worker died; marked FAIL and re-queued")
+        else:
+            optuna.storages.fail_stale_trials(study)
+        c = counts(study)
+        finished = c["COMPLETE"] + c["PRUNED"]
+        if finished >= n_trials:
+            break
+        if finished + c["RUNNING"] >= n_trials and c["WAITING"] == 0:
+            # the last trials are running elsewhere: wait for them to finish or to die
+            if waited == 0:
+                log(f"[worker {worker}] waiting for {c['RUNNING']} trial(s) running in other workers")
+            time.sleep(min(5.0, max(0.5, heartbeat_s / 4)))
+            waited += 1
+            continue
+        waited = 0.0
+        trial_holder: list = []
+
+        def capture(study_, frozen):
+            trial_holder.append(frozen)
+
+        study.optimize(objective, n_trials=1, catch=(TrialError,), callbacks=[capture], gc_after_trial=True)
+        t = trial_holder[-1] if trial_holder else None
+        if t is None:
+            continue
+        state = t.state.name
+        done[state] = done.get(state, 0) + 1
+        value = f"{t.value:.4g}" if t.value is not None else "-"
+        why = t.user_attrs.get("prune_reason") or t.user_attrs.get("fail_reason") or ""
+        log(f"[worker {worker}] trial {t.number}: {state.lower()} value={value} "
+            f"{'(' + why + ')' if why and state != 'COMPLETE' else ''}".rstrip())
+        if state == "FAIL" and "fail_reason" in t.user_attrs:
+            errors_in_a_row += 1
+            if errors_in_a_row >= MAX_CONSECUTIVE_ERRORS:
+                raise UserError(f"{errors_in_a_row} trials in a row raised errors (last: "
+                                f"{t.user_attrs['fail_reason']}); this looks like a bug or a bad setting, "
+                                f"not bad hyperparameters: fix it and rerun to continue the study")
+        else:
+            errors_in_a_row = 0
+    return done
+
+
+def _worker_main(kwargs: dict[str, Any], queue) -> None:
+    os.environ["OMP_NUM_THREADS"] = "1"
+    os.environ["MKL_NUM_THREADS"] = "1"
+    try:
+        done = run_worker(**kwargs, log=lambda msg: print(msg, flush=True))
+        queue.put((kwargs["worker"], done, None))
+    except UserError as exc:
+        queue.put((kwargs["worker"], None, str(exc)))
+    except BaseException as exc:  # noqa: BLE001 - reported by the parent
+        queue.put((kwargs["worker"], None, f"{type(exc).__name__}: {exc}"))
+
+
+def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
+    """``workers`` processes (spawned, 1 torch thread each) share the study."""
+    if workers == 1:
+        return run_worker(**kwargs)
+    kwargs.pop("log", None)
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    procs = []
+    for w in range(workers):
+        p = ctx.Process(target=_worker_main, args=({**kwargs, "worker": w}, queue), name=f"tune-worker{w}")
+        p.start()
+        procs.append(p)
+    total: dict[str, int] = {}
+    errors = []
+    for _ in procs:
+        w, done, err = queue.get()
+        if err:
+            errors.append(f"worker {w}: {err}")
+        for k, v in (done or {}).items():
+            total[k] = total.get(k, 0) + v
+    for p in procs:
+        p.join()
+    if errors:
+        raise UserError("; ".join(errors))
+    return total

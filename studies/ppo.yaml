@@ -1,0 +1,11 @@
+# PPO search space (bench tune --algo ppo).  Seed 001 tuned lr, gamma, GAE lambda, entropy coef.
+algo: ppo
+fixed: {}                       # merged into every trial (on top of the preset)
+space:
+  learning_rate: {type: float, low: 1.0e-5, high: 3.0e-3, log: true}
+  gamma:         {type: float, low: 0.9, high: 0.9999}
+  gae_lambda:    {type: float, low: 0.8, high: 1.0}
+  ent_coef:      {type: float, low: 1.0e-8, high: 1.0e-1, log: true}
+  n_steps:       {type: categorical, choices: [256, 512, 1024, 2048]}
+  batch_size:    {type: categorical, choices: [32, 64, 128, 256], at_most: n_steps * n_envs}
+  net_arch:      {type: categorical, choices: [[64, 64], [256, 256]]}
