@@ -346,7 +346,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         ctrl_cost_weight: float = 0.01,
         orientation_cost_weight: float = 0.5,
         min_up_z: float = 0.3,
-        min_trunk_height: float = 0.10,
+        min_trunk_height: float = 0.12,
         joint_limit_tolerance: float = 0.1,
         max_speed: float = 100.0,
         reset_noise_scale: float = 0.02,
