@@ -61,15 +61,19 @@ def aggregates(scores: np.ndarray) -> np.ndarray:
     This is the function rliable's bootstrap evaluates at every repetition.
     """
     s = np.asarray(scores, dtype=float)
-    task_means = s.mean(axis=0)
+    # sums / counts and sort-based median: the same values as rliable's numpy/scipy calls
+    # (to ~1e-16), about 3x faster, which matters at 50,000 repetitions
+    task_means = s.sum(axis=0) / s.shape[0]
+    tm = np.sort(task_means)
+    m = tm.size
     flat = np.sort(s, axis=None)
     n = flat.size
     k = int(0.25 * n)
     return np.array([
-        np.median(task_means),
-        flat[k:n - k].mean(),
-        task_means.mean(),
-        1.0 - np.minimum(flat, 1.0).mean(),
+        (tm[(m - 1) // 2] + tm[m // 2]) / 2,
+        flat[k:n - k].sum() / (n - 2 * k),
+        task_means.sum() / m,
+        1.0 - np.minimum(flat, 1.0).sum() / n,
     ])
 
 
