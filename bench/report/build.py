@@ -227,6 +227,7 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     T, F, N = rep.tables, rep.figures, rep.notes
     T["runs"] = runset.runs
     T["problems"] = runset.problems
+    colors = P.algo_colors(list(runset.runs["algo"]) + (list(eps["algo"]) if eps is not None else []))
 
     # learning curves
     t = time.perf_counter()
@@ -234,7 +235,7 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     T["curves"] = S.curve_intervals(aligned, stat=curve_stat, reps=fast_reps, seed=seed)
     timings["curves"] = time.perf_counter() - t
     if len(T["curves"]):
-        F["learning_curves"] = P.plot_learning_curves(T["curves"])
+        F["learning_curves"] = P.plot_learning_curves(T["curves"], colors=colors)
 
     # per-run scores, normalisation, aggregates
     t = time.perf_counter()
@@ -251,16 +252,17 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
         t = time.perf_counter()
         T["aggregate_metrics"] = S.aggregate_metrics(score_dict, reps=reps, seed=seed)
         timings["aggregate_metrics"] = time.perf_counter() - t
-        F["aggregate_metrics"] = P.plot_aggregate_metrics(T["aggregate_metrics"])
+        F["aggregate_metrics"] = P.plot_aggregate_metrics(T["aggregate_metrics"], colors=colors)
         t = time.perf_counter()
         T["performance_profiles"] = S.performance_profiles(score_dict, reps=fast_reps, seed=seed)
         timings["performance_profiles"] = time.perf_counter() - t
-        F["performance_profiles"] = P.plot_performance_profiles(T["performance_profiles"])
+        F["performance_profiles"] = P.plot_performance_profiles(T["performance_profiles"], colors=colors)
         if len(score_dict) > 1:
             t = time.perf_counter()
             T["probability_of_improvement"] = S.probability_of_improvement(score_dict, reps=fast_reps, seed=seed)
             timings["probability_of_improvement"] = time.perf_counter() - t
-            F["probability_of_improvement"] = P.plot_probability_of_improvement(T["probability_of_improvement"])
+            F["probability_of_improvement"] = P.plot_probability_of_improvement(
+                T["probability_of_improvement"], colors=colors)
 
     # test episodes and success by task parameter
     N["episodes"] = []
@@ -274,7 +276,7 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
                 s = S.success_by_parameter(eps, param)
                 if len(s):
                     frames.append(s)
-                    F[f"success_by_{param}"] = P.plot_success_by_parameters(s)
+                    F[f"success_by_{param}"] = P.plot_success_by_parameters(s, colors=colors)
             if frames:
                 T["success_by_parameter"] = pd.concat(frames, ignore_index=True)
             else:
@@ -289,10 +291,12 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
 
 
 # ---------------------------------------------------------------------------------------------- layout
-def _blocks(rep: Report) -> list:
-    """The report as a list of blocks: (kind, payload) with kind in h1 h2 p ul table figure."""
-    import pandas as pd
+def _count(problems, kind: str) -> int:
+    return int((problems["kind"] == kind).sum()) if len(problems) else 0
 
+
+def _blocks(rep: Report) -> list:
+    """The report as a list of blocks: (kind, payload) with kind in h1 h2 h3 p ul table figure."""
     T, N, st = rep.tables, rep.notes, rep.settings
     b = []
     b.append(("h1", "Benchmark report"))
@@ -300,8 +304,8 @@ def _blocks(rep: Report) -> list:
     b.append(("ul", [
         f"runs folder: `{rep.runs_dir}`; episodes table: "
         + (f"`{rep.episodes_path}`" if rep.episodes_path else "none (scores are last-evaluation means)"),
-        f"generated {now}; {len(T['runs'])} usable runs, {int((~T['problems']['problem'].str.startswith('missing')).sum())}"
-        f" broken or incomplete, {int(T['problems']['problem'].str.startswith('missing').sum())} missing",
+        f"generated {now}; {len(T['runs'])} runs used; left out: {_count(T['problems'], 'broken')} broken, "
+        f"{_count(T['problems'], 'incomplete')} incomplete, {_count(T['problems'], 'missing')} missing",
         f"bootstrap: rliable stratified bootstrap over runs (seeds), 95% percentile intervals, "
         f"{st['reps']} repetitions for aggregate metrics, {st['fast_reps']} for probability of improvement, "
         f"performance profiles and learning-curve bands; NumPy global RNG seeded {st['seed']} before each estimate",
@@ -318,8 +322,10 @@ def _blocks(rep: Report) -> list:
         b.append(("table", grid, "runs_grid"))
     probs = T["problems"]
     if len(probs):
-        b.append(("p", f"**{len(probs)} run(s) missing, broken or incomplete** (left out unless stated):"))
-        b.append(("table", probs[["run_dir", "problem"]], "problems"))
+        b.append(("p", f"**{len(probs) - _count(probs, 'used')} run(s) missing, broken or incomplete** (kind "
+                       "`broken`, `incomplete` or `missing`: left out of every figure and table; kind `used`: a "
+                       "warning about a run that is used):"))
+        b.append(("table", probs[["run_dir", "kind", "problem"]], "problems"))
     else:
         b.append(("p", "No missing or broken runs."))
 
@@ -408,7 +414,6 @@ def _blocks(rep: Report) -> list:
     b.append(("h2", "Files"))
     b.append(("p", "Tables: `tables/*.csv` (tidy, full precision) and `tables/*.md`; figures: `figures/*.png` and "
                    "`figures/*.svg`."))
-    del pd
     return b
 
 

@@ -21,7 +21,8 @@ from bench.errors import UserError
 
 EVAL_COLUMNS = ("timesteps", "episode", "return", "length")
 CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length")
-PROBLEM_COLUMNS = ("run_dir", "env", "algo", "seed", "problem")
+PROBLEM_COLUMNS = ("run_dir", "env", "algo", "seed", "kind", "problem")
+#: kind: broken (left out), incomplete (left out), missing (no folder), used (a warning; the run is used)
 EPISODE_FIXED_COLUMNS = ("env", "algo", "seed", "run_dir", "episode", "return", "length", "is_success")
 MANIFEST_KEYS = ("env", "algo", "seed", "status")
 _SEED_DIR = re.compile(r"^seed(\d+)$")
@@ -34,7 +35,8 @@ class RunSet:
     ``runs``: one row per usable run (env, algo, seed, run_dir, status, timesteps,
     steps_done, wall_time_s, n_evals, last_timesteps).  ``curves``: the union of
     their ``eval.csv`` with env, algo, seed added.  ``problems``: one row per
-    broken, incomplete, duplicate or missing run (run_dir, env, algo, seed, problem).
+    broken, incomplete, duplicate or missing run, or warning about a used run
+    (run_dir, env, algo, seed, kind, problem; kind in broken, incomplete, missing, used).
     """
 
     runs: "object"
@@ -138,7 +140,7 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
         rel = str(run_dir.relative_to(root))
         manifest, err = _read_manifest(run_dir)
         if err:
-            problems.append((rel, p_env, p_algo, p_seed, err))
+            problems.append((rel, p_env, p_algo, p_seed, "broken", err))
             continue
         env, algo, seed = str(manifest["env"]), str(manifest["algo"]), manifest["seed"]
         status = manifest.get("status")
@@ -146,20 +148,21 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
             steps = manifest.get("steps_done")
             budget = manifest.get("timesteps")
             detail = f" at {steps}/{budget} steps" if steps is not None and budget is not None else ""
-            problems.append((rel, env, algo, seed, f"status {status!r}{detail}, not 'complete'"))
+            problems.append((rel, env, algo, seed, "incomplete" if status == "running" else "broken",
+                             f"status {status!r}{detail}, not 'complete'"))
             continue
         key = (env, algo, seed)
         if key in seen:
-            problems.append((rel, env, algo, seed, f"duplicate of {seen[key]} (that one is used)"))
+            problems.append((rel, env, algo, seed, "broken", f"duplicate of {seen[key]} (that one is used)"))
             continue
         df, err = _read_eval(run_dir)
         if df is None:
-            problems.append((rel, env, algo, seed, err))
+            problems.append((rel, env, algo, seed, "broken", err))
             continue
         if err:  # usable, with a warning
-            problems.append((rel, env, algo, seed, err))
+            problems.append((rel, env, algo, seed, "used", err))
         if status != "complete":
-            problems.append((rel, env, algo, seed, f"status {status!r}: included (--include-incomplete)"))
+            problems.append((rel, env, algo, seed, "used", f"status {status!r}: included (--include-incomplete)"))
         seen[key] = Path(rel)
         df = df.assign(env=env, algo=algo, seed=seed)
         curves.append(df)
@@ -183,11 +186,12 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
     for env in envs:
         for algo in algos:
             if not any((env, algo, s) in known for s in seeds):
-                problems.append((f"{env}/{algo}", env, algo, None, "missing: no run of this algorithm on this environment"))
+                problems.append((f"{env}/{algo}", env, algo, None, "missing",
+                                 "missing: no run of this algorithm on this environment"))
                 continue
             for s in seeds:
                 if (env, algo, s) not in known:
-                    problems.append((f"{env}/{algo}/seed{s}", env, algo, s, "missing: no run folder for this seed"))
+                    problems.append((f"{env}/{algo}/seed{s}", env, algo, s, "missing", "missing: no run folder for this seed"))
     problems_df = pd.DataFrame(problems, columns=list(PROBLEM_COLUMNS))
     problems_df["seed"] = problems_df["seed"].astype("Int64")
     return RunSet(runs=runs_df.sort_values(["env", "algo", "seed"], ignore_index=True),

@@ -4,7 +4,8 @@ Figures are built with ``matplotlib.figure.Figure`` directly, not pyplot: no
 global figure state, no GUI backend, nothing to ``show`` or close.  Saving is the
 caller's job (``fig.savefig(path)``).  Every function accepts ``ax=`` to draw into
 an existing Axes (the Figure returned is then ``ax.figure``) except the
-multi-panel ones, which accept ``fig=``.
+multi-panel ones, which accept ``fig=``.  ``colors`` ({algo: colour}, see
+:func:`algo_colors`) keeps an algorithm's colour the same across figures.
 """
 
 from __future__ import annotations
@@ -76,11 +77,11 @@ def plot_learning_curve(curves, ax=None, colors=None, title=None):
     return fig
 
 
-def plot_learning_curves(curves, ncols: int = 3, fig=None):
+def plot_learning_curves(curves, ncols: int = 3, fig=None, colors=None):
     """All environments, one panel each (seed 002's Figure 3), shared algorithm colours."""
     envs = sorted(curves["env"].unique())
     fig, axes = _grid(max(1, len(envs)), ncols, fig=fig)
-    colors = algo_colors(curves["algo"])
+    colors = colors or algo_colors(curves["algo"])
     for ax, env in zip(axes, envs):
         plot_learning_curve(curves[curves["env"] == env], ax=ax, colors=colors, title=env)
     if len(curves):
@@ -89,12 +90,13 @@ def plot_learning_curves(curves, ncols: int = 3, fig=None):
     return fig
 
 
-def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optimality_gap"), fig=None):
+def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optimality_gap"), fig=None,
+                           colors=None):
     """One panel per metric: point estimate and 95 % interval per algorithm (normalised score)."""
     from matplotlib.figure import Figure
 
     algos = list(dict.fromkeys(aggregates["algo"]))
-    colors = algo_colors(algos)
+    colors = colors or algo_colors(algos)
     fig = fig or Figure(figsize=(3.2 * len(metrics), 0.45 * len(algos) + 1.4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(metrics), sharey=True, squeeze=False).ravel())
     for ax, metric in zip(axes, metrics):
@@ -112,10 +114,10 @@ def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optima
     return fig
 
 
-def plot_performance_profiles(profiles, ax=None):
+def plot_performance_profiles(profiles, ax=None, colors=None):
     """Fraction of runs with normalised score > tau, per algorithm, 95 % band."""
     fig, ax = _new_axes(ax)
-    colors = algo_colors(profiles["algo"])
+    colors = colors or algo_colors(profiles["algo"])
     for algo, g in profiles.groupby("algo", sort=True):
         g = g.sort_values("tau")
         ax.plot(g["tau"], g["fraction"], color=colors[algo], lw=1.8, label=algo)
@@ -129,10 +131,10 @@ def plot_performance_profiles(profiles, ax=None):
     return fig
 
 
-def plot_probability_of_improvement(poi, ax=None):
+def plot_probability_of_improvement(poi, ax=None, colors=None):
     """P(X > Y) with 95 % interval, one row per pair; the 0.5 line marks no difference."""
     fig, ax = _new_axes(ax, figsize=(6, 0.4 * max(1, len(poi)) + 1.2))
-    colors = algo_colors(list(poi["algo_x"]) + list(poi["algo_y"]))
+    colors = colors or algo_colors(list(poi["algo_x"]) + list(poi["algo_y"]))
     labels = [f"P({x} > {y})" for x, y in zip(poi["algo_x"], poi["algo_y"])]
     for i, row in enumerate(poi.itertuples()):
         ax.barh(i, row.upper - row.lower, left=row.lower, height=0.6, color=colors[row.algo_x], alpha=0.75)
@@ -168,11 +170,11 @@ def plot_success_by_parameter(success, ax=None, colors=None, title=None):
     return fig
 
 
-def plot_success_by_parameters(success, ncols: int = 3, fig=None):
+def plot_success_by_parameters(success, ncols: int = 3, fig=None, colors=None):
     """Every environment that has the parameter, one panel each, shared colours."""
     envs = sorted(success["env"].unique())
     fig, axes = _grid(max(1, len(envs)), ncols, fig=fig)
-    colors = algo_colors(success["algo"])
+    colors = colors or algo_colors(success["algo"])
     for ax, env in zip(axes, envs):
         plot_success_by_parameter(success[success["env"] == env], ax=ax, colors=colors, title=env)
     if len(success):

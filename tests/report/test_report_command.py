@@ -72,6 +72,8 @@ def test_report_lists_every_broken_run(built):
         assert f"| {run_dir} |" in md and run_dir in page
     runs = pd.read_csv(out / "tables" / "runs.csv")
     assert len(runs) == len(ENVS) * len(ALGOS) * len(SEEDS) - len(expected)
+    assert f"{len(runs)} runs used; left out: 5 broken, 1 incomplete, 0 missing" in md
+    assert "**6 run(s) missing, broken or incomplete**" in md
 
 
 def _scores_from_files(root, used):

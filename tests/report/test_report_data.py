@@ -38,6 +38,9 @@ def test_broken_runs_are_listed_not_fatal(suite):
     assert ("Hopper-v5", "PPO", 1) not in used and ("Hopper-v5", "PPO", 2) in used
     # the broken ones are not "missing": they exist, and are listed once
     assert not rs.problems["problem"].str.startswith("missing").any()
+    kinds = dict(zip(rs.problems["run_dir"], rs.problems["kind"]))
+    assert kinds.pop("Walker2d-v5/A2C/seed3") == "incomplete"
+    assert set(kinds.values()) == {"broken"}
 
 
 def test_running_run_can_be_included(suite):

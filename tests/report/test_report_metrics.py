@@ -51,18 +51,24 @@ def test_score_distribution_equals_rliable():
     np.testing.assert_allclose(M.score_distribution(s, taus), rly.score_distributions(s, taus), atol=1e-12)
 
 
-def test_wilson_interval_equals_statsmodels():
-    from statsmodels.stats.proportion import proportion_confint
+def test_wilson_interval_known_values():
+    lo, hi = M.wilson_interval(np.array([0, 5, 10, 0]), np.array([10, 10, 10, 0]))
+    # 5/10: the textbook Wilson interval [0.2366, 0.7634]
+    assert (lo[1], hi[1]) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    # closed form at k = 0: upper = z^2 / (n + z^2); exact 0 and 1 at the ends; n = 0: undefined
+    assert hi[0] == pytest.approx(M.Z95**2 / (10 + M.Z95**2))
+    assert lo[0] == 0.0 and hi[2] == 1.0 and lo[2] == pytest.approx(1 - hi[0])
+    assert np.isnan(lo[3]) and np.isnan(hi[3])
 
+
+def test_wilson_interval_equals_statsmodels():
+    sm = pytest.importorskip("statsmodels.stats.proportion")  # not a dependency of the suite
     k = np.array([0, 1, 5, 9, 10, 37])
     n = np.array([10, 10, 10, 10, 10, 50])
     lo, hi = M.wilson_interval(k, n)
-    want_lo, want_hi = proportion_confint(k, n, alpha=0.05, method="wilson")
+    want_lo, want_hi = sm.proportion_confint(k, n, alpha=0.05, method="wilson")
     np.testing.assert_allclose(lo, want_lo, atol=1e-12)
     np.testing.assert_allclose(hi, want_hi, atol=1e-12)
-    # closed form at k = 0: upper = z^2 / (n + z^2)
-    assert hi[0] == pytest.approx(M.Z95**2 / (10 + M.Z95**2))
-    assert lo[0] == 0.0 and hi[4] == 1.0
 
 
 def test_normalise():
