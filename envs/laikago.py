@@ -359,10 +359,13 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         if task not in ("jump_up", "hurdle"):
             raise ValueError(f"task must be 'jump_up' or 'hurdle', got {task!r}")
         utils.EzPickle.__init__(
-            self, task, height, x, height_range, x_range, block_width, frame_skip,
-            forward_reward_weight, ctrl_cost_weight, orientation_cost_weight, min_up_z,
-            min_trunk_height, joint_limit_tolerance, max_speed, reset_noise_scale, render_mode, width,
-            height_px, camera_name, default_camera_config,
+            self, task=task, height=height, x=x, height_range=height_range, x_range=x_range,
+            block_width=block_width, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
+            ctrl_cost_weight=ctrl_cost_weight, orientation_cost_weight=orientation_cost_weight,
+            min_up_z=min_up_z, min_trunk_height=min_trunk_height,
+            joint_limit_tolerance=joint_limit_tolerance, max_speed=max_speed,
+            reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width,
+            height_px=height_px, camera_name=camera_name, default_camera_config=default_camera_config,
         )
         self.task_kind = task
         self._fixed_height = height
@@ -527,6 +530,7 @@ class LaikagoJumpUpEnv(LaikagoEnv):
 
     def __init__(self, **kwargs):
         super().__init__(task="jump_up", **kwargs)
+        utils.EzPickle.__init__(self, **kwargs)  # pickle as this subclass
 
 
 class LaikagoHurdleEnv(LaikagoEnv):
@@ -534,6 +538,7 @@ class LaikagoHurdleEnv(LaikagoEnv):
 
     def __init__(self, **kwargs):
         super().__init__(task="hurdle", **kwargs)
+        utils.EzPickle.__init__(self, **kwargs)  # pickle as this subclass
 
 
 # ---------------------------------------------------------------------------

@@ -197,3 +197,14 @@ def test_open_loop_rollout_matches_env_step(env_id):
             ret = ret + r
         assert ret == res.returns[b]
         assert np.all(res.reward[b, L:] == 0)
+
+
+def test_pickle_roundtrip(env_id):
+    import pickle
+
+    env = gym.make(env_id, height=0.2, ctrl_cost_weight=0.05).unwrapped
+    env2 = pickle.loads(pickle.dumps(env))
+    assert type(env2) is type(env) and env2.task_kind == env.task_kind
+    assert env2.params == env.params
+    _, info = env2.reset(seed=0)
+    assert info["height"] == 0.2
