@@ -250,8 +250,13 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     timings["scores"] = time.perf_counter() - t
     if score_dict:
         t = time.perf_counter()
-        T["aggregate_metrics"] = S.aggregate_metrics(score_dict, reps=reps, seed=seed)
+        agg = S.aggregate_metrics(score_dict, reps=reps, seed=seed)
         timings["aggregate_metrics"] = time.perf_counter() - t
+        # best first (by IQM): tables read top-down, and P(X > Y) pairs put the better one as X
+        order = list(agg[agg.metric == "iqm"].sort_values("estimate", ascending=False, kind="stable")["algo"])
+        score_dict = {a: score_dict[a] for a in order}
+        agg["_o"] = agg["algo"].map(order.index)
+        T["aggregate_metrics"] = agg.sort_values("_o", kind="stable").drop(columns="_o").reset_index(drop=True)
         F["aggregate_metrics"] = P.plot_aggregate_metrics(T["aggregate_metrics"], colors=colors)
         t = time.perf_counter()
         T["performance_profiles"] = S.performance_profiles(score_dict, reps=fast_reps, seed=seed)
@@ -378,7 +383,8 @@ def _blocks(rep: Report) -> list:
             b.append(("p", "P(X > Y): the probability that a run of X scores higher than a run of Y on a random "
                            "task (Mann-Whitney U / (n_X n_Y) per task, ties count 1/2, averaged over tasks), with "
                            f"95% independent stratified-bootstrap intervals ({st['fast_reps']} repetitions, "
-                           "rliable's README practice for this metric). P(Y > X) = 1 - P(X > Y)."))
+                           "rliable's README practice for this metric). Algorithms in order of IQM, so X is the one "
+                           "with the higher IQM; P(Y > X) = 1 - P(X > Y)."))
             b.append(("table", _display_poi(T["probability_of_improvement"]), "probability_of_improvement"))
             b.append(("figure", "probability_of_improvement", "Probability of improvement"))
     else:

@@ -139,10 +139,11 @@ def plot_probability_of_improvement(poi, ax=None, colors=None):
     for i, row in enumerate(poi.itertuples()):
         ax.barh(i, row.upper - row.lower, left=row.lower, height=0.6, color=colors[row.algo_x], alpha=0.75)
         ax.vlines(row.estimate, i - 0.3, i + 0.3, color="k", lw=1.5)
+        ax.plot([row.estimate], [i], "o", color=colors[row.algo_x], mec="k", ms=5)  # visible at 0-width
     ax.axvline(0.5, color="grey", ls="--", lw=1)
     ax.set_yticks(np.arange(len(poi)), labels)
     ax.invert_yaxis()
-    ax.set_xlim(0, 1)
+    ax.set_xlim(-0.02, 1.02)
     ax.set_xlabel("probability of improvement")
     _style(ax)
     return fig

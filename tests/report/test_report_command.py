@@ -111,8 +111,11 @@ def test_aggregates_equal_rliable_on_the_raw_files(built):
         assert row.estimate == pytest.approx(point[algo][0], abs=1e-9)
         assert (row.lower, row.upper) == pytest.approx((ci[algo][0, 0], ci[algo][1, 0]), abs=1e-9)
     poi = pd.read_csv(out / "tables" / "probability_of_improvement.csv")
-    r = poi[(poi.algo_x == "A2C") & (poi.algo_y == "SAC")].iloc[0]
-    assert r.estimate == pytest.approx(rm.probability_of_improvement(mats["A2C"], mats["SAC"]), abs=1e-12)
+    # algorithms in order of IQM: the better one is X
+    assert list(zip(poi.algo_x, poi.algo_y)) == [("SAC", "PPO"), ("SAC", "A2C"), ("PPO", "A2C")]
+    assert list(agg.algo.drop_duplicates()) == ["SAC", "PPO", "A2C"]
+    r = poi[(poi.algo_x == "PPO") & (poi.algo_y == "A2C")].iloc[0]
+    assert r.estimate == pytest.approx(rm.probability_of_improvement(mats["PPO"], mats["A2C"]), abs=1e-12)
     assert (r.reps, agg.reps.iloc[0]) == (REPS, REPS)  # --fast-reps 2000 is capped at --reps
 
 
