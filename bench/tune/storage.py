@@ -61,18 +61,24 @@ def normalise_url(url: str) -> str:
 def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
     """An Optuna storage for ``url`` (see the module docstring); UserError when unreachable."""
     import optuna
-    from optuna.storages import JournalStorage, RDBStorage, RetryFailedTrialCallback
+    from optuna.storages import JournalStorage, RDBStorage
     from optuna.storages.journal import JournalFileBackend
 
     if url and is_rdb(url):
         try:
-            return RDBStorage(
-                normalise_url(url),
-                engine_kwargs={"pool_pre_ping": True, **_connect_timeout(url)},
-                heartbeat_interval=heartbeat_s,
-                grace_period=4 * heartbeat_s,
-                failed_trial_callback=RetryFailedTrialCallback(max_retry=3, inherit_intermediate_values=False),
-            )
+            import inspect
+            import warnings
+
+            new_api = "heartbeat_stale_trial_callback" in inspect.signature(RDBStorage.__init__).parameters
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                return RDBStorage(
+                    normalise_url(url),
+                    engine_kwargs={"pool_pre_ping": True, **_connect_timeout(url)},
+                    heartbeat_interval=heartbeat_s,
+                    grace_period=4 * heartbeat_s,
+                    **{"heartbeat_stale_trial_callback" if new_api else "failed_trial_callback": _retry_callback()},
+                )
         except ModuleNotFoundError as exc:
             raise UserError(f"storage {describe(url)} needs the Python package '{exc.name}'; "
                             f"pip install it (PostgreSQL: psycopg[binary])") from None
@@ -80,10 +86,10 @@ def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise UserError(f"cannot open storage {describe(url)}: {first[:300]}; "
                             f"check that the server is running and the URL is right") from None
-    path = Path(url[len("journal:"):] if url and url.startswith("journal:") else (url or default_journal()))
-    if "://" in str(path):
-        raise UserError(f"storage URL '{describe(str(path))}' has an unsupported scheme; use a journal file path "
+    if url and "://" in url:
+        raise UserError(f"storage URL '{describe(url)}' has an unsupported scheme; use a journal file path "
                         f"or one of {', '.join(s + '://' for s in RDB_SCHEMES[:3])}...")
+    path = Path(url[len("journal:"):] if url and url.startswith("journal:") else (url or default_journal()))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         return JournalStorage(JournalFileBackend(str(path)))
@@ -92,6 +98,19 @@ def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
                         f"choose a writable --storage path") from None
     except optuna.exceptions.OptunaError as exc:
         raise UserError(f"cannot open journal storage '{path}': {exc}") from None
+
+
+def _retry_callback():
+    """Re-enqueue a stale trial with the same parameters (Optuna 5's name for RetryFailedTrialCallback)."""
+    import warnings
+
+    import optuna
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        cls = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or \
+            optuna.storages.RetryFailedTrialCallback
+        return cls(max_retry=3, inherit_intermediate_values=False)
 
 
 def _connect_timeout(url: str) -> dict[str, Any]:

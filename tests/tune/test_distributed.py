@@ -1,0 +1,110 @@
+"""Several worker processes on one study (PostgreSQL, journal file) and SIGKILL mid-trial.
+
+The PostgreSQL tests need BENCH_TEST_PG_URL (scripts/pg_test_server.sh start prints it):
+they FAIL under CI=true when it is missing or unreachable and SKIP otherwise.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import optuna
+import pytest
+
+from bench.tune.storage import open_storage
+from tune_helpers import REPO, bench_cmd, run_bench, tune_args, unique_name
+
+
+def _study(url, name):
+    return optuna.load_study(study_name=name, storage=open_storage(url, heartbeat_s=1))
+
+
+def _popen(args):
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+    return subprocess.Popen(bench_cmd(args), cwd=REPO, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _check_exactly(study, n):
+    states = [t.state.name for t in study.trials]
+    finished = [t for t in study.trials if t.state.name in ("COMPLETE", "PRUNED")]
+    assert len(finished) == n, states
+    dirs = [t.user_attrs["run_dir"] for t in finished]
+    assert len(set(dirs)) == n  # no trial ran twice
+    return finished
+
+
+@pytest.mark.parametrize("backend", ["postgres", "journal"])
+def test_two_worker_processes_share_one_study(tmp_path, request, backend):
+    url = request.getfixturevalue("pg_url") if backend == "postgres" else str(tmp_path / "s.journal")
+    name = unique_name(request)
+    n = 6
+    # two separate commands, as on two machines; trials of ~1-2 s so both get some
+    args = [tune_args(tmp_path, "ppo", n, 1200, "--study-name", name, "--seed", str(seed), "--pruner", "none",
+                      storage=url, eval_freq=400) for seed in (0, 1)]
+    procs = [_popen(a) for a in args]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs
+    finished = _check_exactly(_study(url, name), n)
+    pids = {t.user_attrs["pid"] for t in finished}
+    assert len(pids) == 2, f"both workers should contribute: {[t.user_attrs['pid'] for t in finished]}"
+    assert all("this run:" in o for o in outs)
+
+
+def test_workers_flag_spawns_processes(tmp_path, capsys):
+    from bench.cli import main
+
+    assert main(tune_args(tmp_path, "a2c", 4, 300, "--workers", "2", eval_freq=100)) == 0
+    assert "this run: 4 complete" in capsys.readouterr().out
+    study = _study(str(tmp_path / "s.journal"), "a2c-Pendulum-v1")
+    finished = _check_exactly(study, 4)
+    assert len({t.user_attrs["pid"] for t in finished}) == 2
+
+
+@pytest.mark.parametrize("backend", ["postgres", "journal"])
+def test_sigkill_mid_trial_is_failed_and_retried(tmp_path, request, backend):
+    url = request.getfixturevalue("pg_url") if backend == "postgres" else str(tmp_path / "s.journal")
+    name = unique_name(request)
+    n = 3
+    args = tune_args(tmp_path, "ppo", n, 4000, "--study-name", name, "--heartbeat", "1", "--pruner", "none",
+                     storage=url, eval_freq=400)
+    victim = _popen(args)
+    deadline = time.time() + 240
+    running = None
+    while time.time() < deadline:  # wait for one finished trial and the next one well under way
+        time.sleep(0.5)
+        try:
+            trials = _study(url, name).trials
+        except KeyError:
+            continue
+        done = [t for t in trials if t.state.name == "COMPLETE"]
+        run = [t for t in trials if t.state.name == "RUNNING" and len(t.intermediate_values) >= 2]
+        if done and run:
+            running = run[0]
+            break
+    assert running is not None, "no trial got under way"
+    completed_before = {t.number: t.value for t in _study(url, name).trials if t.state.name == "COMPLETE"}
+    victim.send_signal(signal.SIGKILL)
+    victim.wait(timeout=30)
+    assert _study(url, name).trials[running.number].state.name == "RUNNING"  # left behind by the dead worker
+    if backend == "postgres":
+        time.sleep(5)  # heartbeat 1 s, grace period 4 s
+    proc = run_bench(args)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    study = _study(url, name)
+    killed = study.trials[running.number]
+    assert killed.state.name == "FAIL"
+    if backend == "journal":
+        assert "died mid-trial" in killed.user_attrs["fail_reason"]
+        assert "its worker died; marked FAIL and re-queued" in proc.stdout
+    retries = [t for t in study.trials if t.system_attrs.get("failed_trial") == running.number
+               or t.user_attrs.get("retried_from") == running.number]
+    assert len(retries) == 1 and retries[0].state.name == "COMPLETE"
+    assert retries[0].params == killed.params  # retried with the same hyperparameters
+    finished = _check_exactly(study, n)
+    for number, value in completed_before.items():  # no finished trial lost
+        assert study.trials[number].state.name == "COMPLETE" and study.trials[number].value == value
+    assert len(finished) == n

@@ -1,0 +1,99 @@
+"""Search spaces: the six default files, layering with --space, constraints."""
+
+from __future__ import annotations
+
+import optuna
+import pytest
+import yaml
+
+from bench.config import resolve_hyperparams
+from bench.errors import UserError
+from bench.tune.space import decode_params, load_space, midpoint, suggest
+
+ALGOS = ["vpg", "trpo", "ppo", "a2c", "sac", "td3"]
+SEED001 = {"ppo": {"learning_rate", "gamma", "gae_lambda", "ent_coef"},
+           "a2c": {"learning_rate", "gamma", "gae_lambda", "ent_coef"},
+           "trpo": {"learning_rate", "gamma", "gae_lambda"}, "vpg": {"learning_rate", "gamma", "gae_lambda"},
+           "sac": {"learning_rate", "gamma", "tau"}, "td3": {"learning_rate", "gamma", "tau"}}
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_default_space_covers_seed001_and_validates(algo):
+    space = load_space(algo)
+    assert SEED001[algo] <= set(space.params)
+    assert {"net_arch"} <= set(space.params)
+    assert space.params["learning_rate"].log is True
+    # every sampled point is a valid set of hyperparameters for the algo
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    base = resolve_hyperparams(algo, "Hopper-v5")
+    for _ in range(5):
+        hp = suggest(study.ask(), space, base)
+        resolved = resolve_hyperparams(algo, "Hopper-v5", overrides=hp)
+        assert 0.9 <= resolved["gamma"] <= 0.9999
+    resolve_hyperparams(algo, "Hopper-v5", overrides=midpoint(space, base))
+
+
+def test_batch_size_never_exceeds_rollout():
+    space = load_space("ppo")
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    seen_clip = False
+    for _ in range(60):
+        trial = study.ask()
+        hp = suggest(trial, space, {"n_envs": 1})
+        assert hp["batch_size"] <= hp["n_steps"] * 1
+        seen_clip |= trial.params["batch_size"] != hp["batch_size"]
+        study.tell(trial, 0.0)
+    assert not seen_clip  # choices <= 256 <= smallest n_steps: no clipping needed by default
+    hp = decode_params(space, {"n_steps": 256, "batch_size": 256}, {"n_envs": 1})
+    assert hp["batch_size"] == 256
+    narrow = space.params["n_steps"]
+    narrow.choices = [16]
+    hp = decode_params(space, {"n_steps": 16, "batch_size": 128}, {"n_envs": 2})
+    assert hp["batch_size"] == 32  # clipped to n_steps * n_envs
+
+
+def test_user_space_narrows_extends_and_removes(tmp_path):
+    f = tmp_path / "narrow.yaml"
+    f.write_text(yaml.safe_dump({"space": {"gamma": {"type": "float", "low": 0.95, "high": 0.99},
+                                           "clip_range": {"type": "float", "low": 0.1, "high": 0.3},
+                                           "net_arch": None},
+                                 "fixed": {"n_epochs": 3}}))
+    space = load_space("ppo", f)
+    assert (space.params["gamma"].low, space.params["gamma"].high) == (0.95, 0.99)
+    assert "clip_range" in space.params and "net_arch" not in space.params
+    assert space.fixed["n_epochs"] == 3
+    assert "learning_rate" in space.params  # the rest of the default space stays
+    g = tmp_path / "only.yaml"
+    g.write_text(yaml.safe_dump({"replace": True, "space": {"gamma": {"type": "float", "low": 0.9, "high": 0.99}}}))
+    assert list(load_space("ppo", g).params) == ["gamma"]
+
+
+def test_categorical_lists_round_trip():
+    space = load_space("sac")
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=3))
+    trial = study.ask()
+    hp = suggest(trial, space)
+    assert isinstance(hp["net_arch"], list) and isinstance(trial.params["net_arch"], str)
+    assert decode_params(space, trial.params)["net_arch"] == hp["net_arch"]
+
+
+@pytest.mark.parametrize("content, message", [
+    ({"space": {"gamma": {"type": "uniform", "low": 0, "high": 1}}}, "type one of float, int, categorical"),
+    ({"space": {"gamma": {"type": "float", "low": 0.99, "high": 0.9}}}, "low 0.99 > high 0.9"),
+    ({"space": {"learning_rate": {"type": "float", "low": 0, "high": 1, "log": True}}}, "low must be > 0"),
+    ({"space": {"batch_size": {"type": "categorical", "choices": [8], "at_most": "__import__('os')"}}},
+     "at_most must be a product"),
+    ({"algo": "sac", "space": {}}, "is for algo 'sac', not 'ppo'"),
+    ({"spaces": {}}, "unknown top-level key(s) spaces"),
+])
+def test_bad_space_files_are_one_line_errors(tmp_path, content, message):
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(content))
+    with pytest.raises(UserError) as err:
+        load_space("ppo", f)
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_missing_space_file(tmp_path):
+    with pytest.raises(UserError, match="does not exist; pass an existing YAML file"):
+        load_space("ppo", tmp_path / "nope.yaml")
