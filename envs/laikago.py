@@ -580,11 +580,14 @@ class OpenLoopRollout:
     Physics runs in C in ``nthread`` threads (no pickling, no Python per
     physics step); results equal ``env.step`` replay bit for bit.
 
+    ``chunk`` sequences are simulated per ``mujoco.rollout`` call (memory:
+    about 0.3 MB per sequence and second of horizon).
     Use as a context manager or call :meth:`close` to free the thread pool.
     """
 
-    def __init__(self, env, nthread: int = 1):
+    def __init__(self, env, nthread: int = 1, chunk: int = 64):
         base = env.unwrapped
+        self.chunk = max(1, int(chunk))
         self.params: TermParams = base.params
         self.frame_skip: int = base.frame_skip
         self.task: Task = base.current_task
@@ -639,15 +642,23 @@ class OpenLoopRollout:
         ctrl = STAND_POSE + ACTION_SCALE * a  # (B, T, 12), exactly as env.step
         control = np.repeat(ctrl, k, axis=1)  # (B, T*k, 12)
         models = [self._model_for(t) for t in tasks]
-        init = np.tile(state0, (B, 1))
-        warm = np.tile(warm0, (B, 1))
-        if self._pool is not None:
-            state, sens = self._pool.rollout(models, self._datas, init, control, initial_warmstart=warm)
-        else:
-            state, sens = mujoco.rollout.rollout(models, self._datas[0], init, control, initial_warmstart=warm)
-        # keep the last physics step of every control step
-        st = state[:, k - 1 :: k]  # (B, T, nstate): time, qpos, qvel
-        sd = sens[:, k - 1 :: k]
+        st = np.empty((B, T, state0.size))
+        sd = np.empty((B, T, self.base_model.nsensordata))
+        # chunks bound the memory of the full-rate outputs (nstate + nsensor per physics step)
+        for c0 in range(0, B, self.chunk):
+            c1 = min(B, c0 + self.chunk)
+            n = c1 - c0
+            init = np.tile(state0, (n, 1))
+            warm = np.tile(warm0, (n, 1))
+            if self._pool is not None:
+                state, sens = self._pool.rollout(models[c0:c1], self._datas, init, control[c0:c1], initial_warmstart=warm)
+            else:
+                state, sens = mujoco.rollout.rollout(
+                    models[c0:c1], self._datas[0], init, control[c0:c1], initial_warmstart=warm
+                )
+            # keep the last physics step of every control step
+            st[c0:c1] = state[:, k - 1 :: k]  # time, qpos, qvel
+            sd[c0:c1] = sens[:, k - 1 :: k]
         qpos = np.concatenate([np.broadcast_to(state0[1 : 1 + self.nq], (B, 1, self.nq)), st[..., 1 : 1 + self.nq]], 1)
         qvel = np.concatenate(
             [np.broadcast_to(state0[1 + self.nq : 1 + self.nq + self.nv], (B, 1, self.nv)), st[..., 1 + self.nq : 1 + self.nq + self.nv]], 1

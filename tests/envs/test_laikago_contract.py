@@ -181,7 +181,7 @@ def test_open_loop_rollout_matches_env_step(env_id):
     env.reset(seed=0, options={"height": 0.0, "x": 0.0})
     with OpenLoopRollout(env, nthread=2) as ro:
         res = ro.run(acts, tasks=tasks)
-    with OpenLoopRollout(env, nthread=1) as ro1:
+    with OpenLoopRollout(env, nthread=1, chunk=3) as ro1:  # chunking changes nothing
         res1 = ro1.run(acts, tasks=tasks)
     assert np.array_equal(res.qpos, res1.qpos) and np.array_equal(res.reward, res1.reward)
     for b, t in enumerate(tasks):
