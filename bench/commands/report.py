@@ -29,12 +29,12 @@ def add_parser(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", default="results", metavar="DIR",
                    help="folder of run folders <env>/<algo>/seed<k>/ written by `bench train` (default: results)")
-    p.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: reports)")
     p.add_argument("--episodes", default=None, metavar="FILE",
                    help="episodes.csv from `bench evaluate`: per-run scores become the mean test-episode return, "
-                        "and success rates by task parameter are drawn. Default: DIR/episodes.csv if it exists, "
-                        "else DIR/../reports/episodes.csv if it exists, else none (scores = mean return of each "
-                        "run's last evaluation)")
+                        "and success rates by task parameter are drawn. Default: <runs>/episodes.csv if it "
+                        "exists, else <runs>/../reports/episodes.csv (where `bench evaluate --out reports` puts "
+                        "it) if it exists, else none (scores = mean return of each run's last evaluation)")
     p.add_argument("--no-episodes", action="store_true",
                    help="ignore any episodes table; score runs by their last evaluation")
     p.add_argument("--reps", type=int, default=50000, metavar="R",
@@ -59,7 +59,9 @@ def run(args) -> int:
     if getattr(args, "synthetic", False):
         from bench.report.perf import main as perf_main
 
-        return perf_main(["--reps", str(args.reps), "--fast-reps", str(args.fast_reps), "--out", args.out])
+        # synthetic data goes to a temporary folder unless --out is given explicitly
+        return perf_main(["--reps", str(args.reps), "--fast-reps", str(args.fast_reps)]
+                         + (["--out", args.out] if args.out else []))
 
     from bench.report.build import compute_report, write_report
 
@@ -67,7 +69,7 @@ def run(args) -> int:
     rep = compute_report(Path(args.runs), episodes=episodes, references=args.references, reps=args.reps,
                          fast_reps=args.fast_reps, seed=args.seed, curve_stat=args.curve_stat,
                          include_incomplete=args.include_incomplete)
-    written = write_report(rep, args.out)
+    written = write_report(rep, args.out or "reports")
     n_prob = len(rep.tables["problems"])
     print(f"wrote {written['report'][0]} and {written['report'][1]} "
           f"({len(written['figures'])} figure files, {len(written['tables'])} tables); "
