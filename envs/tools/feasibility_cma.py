@@ -79,11 +79,13 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--warm", type=str, default=None, help="npz with 'params' to start from")
     ap.add_argument("--out", type=Path, default=Path("/tmp/feas"))
+    ap.add_argument("--min-up-z", type=float, default=0.3,
+                    help="stricter overturn threshold for the search (a solution then has margin)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 
     env_id = "LaikagoHurdle-v0" if args.task == "hurdle" else "LaikagoJumpUp-v0"
-    env = gym.make(env_id, reset_noise_scale=0.0)
+    env = gym.make(env_id, reset_noise_scale=0.0, min_up_z=args.min_up_z)
     env.reset(seed=0, options={"height": args.heights[0], "x": args.x})
     base = env.unwrapped
     n_steps = int(round(args.seconds / base.dt))
@@ -117,7 +119,7 @@ def main() -> None:
                 qv = res.qvel[i, : L + 1, 6:18]
                 meta = {
                     "env_id": env_id, "task": args.task, "height": h, "x": args.x,
-                    "reset_noise_scale": 0.0, "seed": 0, "n_steps": n_steps,
+                    "reset_noise_scale": 0.0, "seed": 0, "search_min_up_z": args.min_up_z, "n_steps": n_steps,
                     "knot_steps": args.knot_steps, "objective": float(f[i]),
                     "is_success": bool(res.is_success[i]), "return": float(res.returns[i]),
                     "length": L, "gen": gen, "evals": (gen + 1) * len(xs),

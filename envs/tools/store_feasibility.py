@@ -38,7 +38,7 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
     b = env.unwrapped
     m, d = b.model, b.data
     limit = m.actuator_forcerange[:, 1]
-    speeds, torques, sat, apex = [], [], 0, 0.0
+    speeds, torques, sat, apex, min_up = [], [], 0, 0.0, 1.0
     n = 0
     for a in actions:
         d.ctrl[:] = STAND_POSE + ACTION_SCALE * np.clip(a, -1, 1)
@@ -48,6 +48,7 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
             torques.append(np.abs(d.actuator_force).copy())
             sat += int(np.any(np.abs(d.actuator_force) >= limit - 1e-6))
             apex = max(apex, float(d.qpos[2]))
+            min_up = min(min_up, float(1 - 2 * (d.qpos[4] ** 2 + d.qpos[5] ** 2)))
             n += 1
     sp, tq = np.max(speeds, 0).reshape(4, 3), np.max(torques, 0).reshape(4, 3)
     return {
@@ -57,6 +58,7 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
         "torque_limit_Nm": {"abduction": 20.0, "hip": 55.0, "knee": 55.0},
         "share_of_physics_steps_with_a_saturated_motor": round(sat / n, 3),
         "trunk_apex_z_m": apex,
+        "min_trunk_up_z": min_up,
     }
 
 

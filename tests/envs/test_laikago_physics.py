@@ -194,3 +194,44 @@ def test_random_actions_100k_steps_no_nan_or_explosion():
     assert unstable == 0
     assert max_speed < 100 and max_z < 2.0
     print(f"100k random steps: {episodes} episodes, {n_steps / wall:.0f} steps/s, max |qvel| at ends {max_speed:.1f}")
+
+
+def _place_standing(env, x, z_support):
+    b = env.unwrapped
+    b.data.qpos[:] = b.init_qpos
+    b.data.qpos[0] = x
+    b.data.qpos[2] = b.init_qpos[2] + z_support
+    b.data.qvel[:] = 0
+    mujoco.mj_forward(b.model, b.data)
+
+
+def test_jump_up_success_needs_all_feet_on_the_block_top():
+    env = gym.make("LaikagoJumpUp-v0", reset_noise_scale=0.0)
+    env.reset(seed=0, options={"height": 0.3, "x": 1.0})
+    t = env.unwrapped.current_task
+    _place_standing(env, t.near + 2.1, 0.3)  # standing on top, 2.1 m past the edge
+    _, _, term, _, info = env.step(np.zeros(12))
+    assert info["is_success"] and not term
+    env.reset(seed=0, options={"height": 0.3, "x": 1.0})
+    _place_standing(env, t.far + 0.6, 0.0)  # past the edge, but on the floor behind the block
+    _, _, _, _, info = env.step(np.zeros(12))
+    assert not info["is_success"]
+    env.reset(seed=0, options={"height": 0.3, "x": 1.0})
+    _place_standing(env, t.near + 1.0, 0.3)  # on top but not yet 2 m in
+    _, _, _, _, info = env.step(np.zeros(12))
+    assert not info["is_success"]
+
+
+def test_hurdle_success_two_metres_past_far_face():
+    env = gym.make("LaikagoHurdle-v0", reset_noise_scale=0.0)
+    env.reset(seed=0, options={"height": 0.3, "x": 1.0})
+    t = env.unwrapped.current_task
+    _place_standing(env, t.far + 1.9, 0.0)
+    _, _, _, _, info = env.step(np.zeros(12))
+    assert not info["is_success"]
+    _place_standing(env, t.far + 2.05, 0.0)
+    _, _, _, _, info = env.step(np.zeros(12))
+    assert info["is_success"]
+    _place_standing(env, t.far + 1.0, 0.0)  # latched: stays a success
+    _, _, _, _, info = env.step(np.zeros(12))
+    assert info["is_success"]
