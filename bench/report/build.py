@@ -372,6 +372,8 @@ def _blocks(rep: Report) -> list:
                        "min(score, 1)); lower gap is better. 95% stratified-bootstrap intervals (runs resampled "
                        f"within each task), rliable `get_interval_estimates`, {st['reps']} repetitions."))
         b.append(("table", _display_aggregates(T["aggregate_metrics"]), "aggregate_metrics"))
+        if N.get("aggregates"):
+            b.append(("ul", N["aggregates"]))
         b.append(("figure", "aggregate_metrics", "Aggregate metrics with 95% intervals"))
         b.append(("h2", "Performance profiles"))
         b.append(("p", "Fraction of runs (all tasks pooled) whose normalised score exceeds tau, with 95% "
@@ -389,8 +391,8 @@ def _blocks(rep: Report) -> list:
             b.append(("figure", "probability_of_improvement", "Probability of improvement"))
     else:
         b.append(("p", "No aggregate metrics."))
-    if N.get("aggregates"):
-        b.append(("ul", N["aggregates"]))
+        if N.get("aggregates"):
+            b.append(("ul", N["aggregates"]))
 
     # episodes
     if rep.episodes_path is not None:
