@@ -229,6 +229,10 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     T["problems"] = runset.problems
     colors = P.algo_colors(list(runset.runs["algo"]) + (list(eps["algo"]) if eps is not None else []))
 
+    N["runs"] = []
+    if runset.skipped_tuning:
+        N["runs"].append(f"{runset.skipped_tuning} run folder(s) of `bench tune` (under tune-*/ folders) not "
+                         "included; pass --runs one of those folders to report on them")
     # learning curves
     t = time.perf_counter()
     aligned, N["curves"] = S.align_curves(runset.curves, max_points=max_curve_points)
@@ -333,6 +337,8 @@ def _blocks(rep: Report) -> list:
         b.append(("table", probs[["run_dir", "kind", "problem"]], "problems"))
     else:
         b.append(("p", "No missing or broken runs."))
+    if N.get("runs"):
+        b.append(("ul", N["runs"]))
 
     # learning curves
     b.append(("h2", "Learning curves"))

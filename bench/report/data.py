@@ -43,24 +43,38 @@ class RunSet:
     curves: "object"
     problems: "object"
     root: Path = field(default_factory=Path)
+    skipped_tuning: int = 0  #: run folders under tune-*/ folders, not loaded
 
 
-def _candidate_dirs(root: Path) -> list[Path]:
+def _candidate_dirs(root: Path) -> tuple[list[Path], int]:
     """Run folders under ``root``: folders holding a manifest.json or eval.csv,
-    and folders named ``seed<k>`` (a seed folder with neither is a broken run)."""
+    and folders named ``seed<k>`` (a seed folder with neither is a broken run).
+
+    Folders inside a ``tune-<study>/`` folder (``bench tune``'s trials and finals,
+    ``<env>/<algo>/tune-<study>/trial<n>/seed<k>``) are not the suite's runs: they
+    are skipped and counted, unless ``root`` itself is inside one.
+    """
     found = set()
     for name in ("manifest.json", "eval.csv"):
         for p in root.rglob(name):
-            if "checkpoints" not in p.relative_to(root).parts:
-                found.add(p.parent)
+            found.add(p.parent)
     for p in root.rglob("seed*"):
-        if p.is_dir() and _SEED_DIR.match(p.name) and "checkpoints" not in p.relative_to(root).parts:
+        if p.is_dir() and _SEED_DIR.match(p.name):
             found.add(p)
-    return sorted(found)
+    keep, tuning = [], 0
+    for d in sorted(found):
+        parts = d.relative_to(root).parts
+        if "checkpoints" in parts:
+            continue
+        if any(part.startswith("tune-") for part in parts):
+            tuning += 1
+            continue
+        keep.append(d)
+    return keep, tuning
 
 
 def _ids_from_path(run_dir: Path, root: Path) -> tuple[str | None, str | None, int | None]:
-    parts = run_dir.relative_to(root).parts
+    parts = run_dir.relative_to(root.parent).parts if run_dir == root else run_dir.relative_to(root).parts
     env = parts[-3] if len(parts) >= 3 else None
     algo = parts[-2] if len(parts) >= 2 else None
     m = _SEED_DIR.match(parts[-1]) if parts else None
@@ -135,9 +149,10 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
         raise UserError(f"runs folder {root} does not exist; pass --runs the folder that `bench train --out` wrote")
     runs, curves, problems = [], [], []
     seen: dict[tuple, Path] = {}
-    for run_dir in _candidate_dirs(root):
+    candidates, n_tuning = _candidate_dirs(root)
+    for run_dir in candidates:
         p_env, p_algo, p_seed = _ids_from_path(run_dir, root)
-        rel = str(run_dir.relative_to(root))
+        rel = run_dir.name if run_dir == root else str(run_dir.relative_to(root))
         manifest, err = _read_manifest(run_dir)
         if err:
             problems.append((rel, p_env, p_algo, p_seed, "broken", err))
@@ -196,7 +211,7 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
     problems_df["seed"] = problems_df["seed"].astype("Int64")
     return RunSet(runs=runs_df.sort_values(["env", "algo", "seed"], ignore_index=True),
                   curves=curves_df.sort_values(["env", "algo", "seed", "timesteps", "episode"], ignore_index=True),
-                  problems=problems_df, root=root)
+                  problems=problems_df, root=root, skipped_tuning=n_tuning)
 
 
 def load_episodes(path: str | Path):

@@ -111,3 +111,20 @@ def test_default_episodes_path(tmp_path, suite, episodes_csv):
     assert D.default_episodes_path(suite) == suite / "episodes.csv"
     (tmp_path / "x" / "other").mkdir(parents=True)
     assert D.default_episodes_path(tmp_path / "x" / "other") is None
+
+
+def test_tuning_trials_are_not_the_suites_runs(suite):
+    # bench tune writes <env>/<algo>/tune-<study>/trial<n>/seed<k>/: same (env, algo, seed) as the suite's runs
+    trial = suite / "Hopper-v5" / "PPO" / "tune-s1" / "trial0"
+    import shutil
+
+    shutil.copytree(suite / "Hopper-v5" / "PPO" / "seed0", trial / "seed0")
+    rs = D.load_runs(suite)
+    assert rs.skipped_tuning == 1 and rs.problems.empty
+    inside = D.load_runs(trial)  # pointed at the study folder, the trials are the runs
+    assert len(inside.runs) == 1 and inside.skipped_tuning == 0
+
+
+def test_runs_may_point_at_one_run_folder(suite):
+    rs = D.load_runs(suite / "Hopper-v5" / "SAC" / "seed3")
+    assert list(rs.runs["run_dir"]) == ["seed3"] and rs.problems.empty
