@@ -235,3 +235,28 @@ def test_hurdle_success_two_metres_past_far_face():
     _place_standing(env, t.far + 1.0, 0.0)  # latched: stays a success
     _, _, _, _, info = env.step(np.zeros(12))
     assert info["is_success"]
+
+
+@pytest.mark.parametrize("h,x", [(0.4, 0.0), (0.05, 3.0), (0.3, 9.0)])
+def test_resized_block_collides_like_a_compiled_one(h, x):
+    """apply_block (runtime resize + BVH refit) == compiling the block in the XML."""
+    from envs.laikago import ASSET_PATH, HURDLE_WIDTH, apply_block, standing_qpos
+
+    t = Task("hurdle", h, x, HURDLE_WIDTH)
+    xml = ASSET_PATH.read_text().replace(
+        'size="0.3 5 0.1" pos="0.8 0 0.1"',
+        f'size="{t.width / 2!r} 5 {h / 2!r}" pos="{t.near + t.width / 2!r} 0 {h / 2!r}"',
+    )
+    compiled = mujoco.MjModel.from_xml_string(xml)
+    resized = mujoco.MjModel.from_xml_path(str(ASSET_PATH))
+    apply_block(resized, t)
+    q0 = standing_qpos(resized)
+    for dx in (-0.3, -0.2, -0.1, 0.0, 0.2):
+        out = []
+        for m in (compiled, resized):
+            d = mujoco.MjData(m)
+            d.qpos[:] = q0
+            d.qpos[0] = t.near + dx
+            mujoco.mj_forward(m, d)
+            out.append(sorted((c.geom1, c.geom2, round(c.dist, 9)) for c in d.contact[: d.ncon]))
+        assert out[0] == out[1]
