@@ -167,7 +167,7 @@ def step_terms(
     """
     x = qpos[..., 0]
     z = qpos[..., 2]
-    qw, qx, qy, qz = qpos[..., 3], qpos[..., 4], qpos[..., 5], qpos[..., 6]
+    qx, qy, qz = qpos[..., 4], qpos[..., 5], qpos[..., 6]  # quaternion (w, x, y, z) at 3:7
     # forward velocity: trunk x displacement over the control step
     x_velocity = (x - x_before) / p.dt
     reward_forward = p.forward_reward_weight * x_velocity
@@ -232,18 +232,12 @@ def block_sensor(trunk_x: float, task: Task) -> np.ndarray:
     return np.zeros(4)
 
 
-def _load_model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(ASSET_PATH))
+def _joint_range() -> np.ndarray:
+    model = mujoco.MjModel.from_xml_path(str(ASSET_PATH))
+    return model.jnt_range[[model.joint(n).id for n in JOINT_NAMES]].copy()
 
 
-_JOINT_RANGE = None  # filled at first model load (12 x 2)
-
-
-def _init_constants(model: mujoco.MjModel) -> None:
-    global _JOINT_RANGE
-    if _JOINT_RANGE is None:
-        ids = [model.joint(n).id for n in JOINT_NAMES]
-        _JOINT_RANGE = model.jnt_range[ids].copy()
+_JOINT_RANGE = _joint_range()  # (12, 2), from the MJCF
 
 
 def standing_qpos(model: mujoco.MjModel) -> np.ndarray:
@@ -391,7 +385,6 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
             camera_name=camera_name if default_camera_config is None else None,
             default_camera_config=default_camera_config,
         )
-        _init_constants(self.model)
         self.metadata = {
             "render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"],
             "render_fps": int(np.round(1.0 / self.dt)),
