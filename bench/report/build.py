@@ -95,8 +95,6 @@ def _fmt(v) -> str:
         return str(int(v))
     if isinstance(v, (float, np.floating)):
         a = abs(float(v))
-        if a == 0:
-            return "0"
         if a >= 1000:
             return f"{v:.0f}"
         if a >= 100:
