@@ -163,7 +163,12 @@ def report(args, env: str | None, study_name: str | None) -> list[Path]:
 
 def run(args) -> int:
     import time
+    import warnings
 
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     from bench.tune.storage import describe
     from bench.tune.study import counts, open_study, run_workers
 
