@@ -1,0 +1,77 @@
+"""The command line: one-line errors with a fix, non-zero exit, nothing half-written."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def bench(*args, cwd=None):
+    proc = subprocess.run([sys.executable, "-m", "bench", *args], capture_output=True, text=True, cwd=cwd)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def test_list_shows_envs_algos_and_defaults():
+    rc, out, _ = bench("list")
+    assert rc == 0
+    for name in ("BipedalWalker-v3", "HalfCheetah-v5", "Hopper-v5", "Walker2d-v5", "vpg", "trpo", "ppo",
+                 "a2c", "sac", "td3", "seed001", "seed002", "tuned"):
+        assert name in out
+    rc, out, _ = bench("list", "--algo", "ppo", "--env", "Hopper-v5")
+    assert rc == 0 and "learning_rate: 9.80828e-05" in out and "n_steps: 512" in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--env", "Hoper-v5", "--algo", "ppo", "--timesteps", "10"], "unknown environment 'Hoper-v5': did you mean Hopper-v5"),
+    (["--env", "Hopper-v5", "--algo", "ppx", "--timesteps", "10"], "unknown algorithm 'ppx'"),
+    (["--env", "Hopper-v5", "--algo", "ppo", "--timesteps", "-5"], "--timesteps must be a positive integer, got -5"),
+    (["--env", "Hopper-v5", "--algo", "ppo", "--timesteps", "10", "--set", "gama=0.9"],
+     "unknown hyperparameter 'gama' for ppo (--set): did you mean 'gamma'?"),
+    (["--env", "Hopper-v5", "--algo", "ppo", "--timesteps", "10", "--set", "batch_size=big"],
+     "hyperparameter 'batch_size' (--set) must be int, got 'big'"),
+    (["--env", "Hopper-v5", "--algo", "ppo", "--timesteps", "10", "--preset", "seed001"],
+     "preset 'seed001' has no hyperparameters for algo 'ppo' on 'Hopper-v5'"),
+])
+def test_train_bad_input(tmp_path, args, message):
+    rc, out, err = bench("train", *args, "--out", str(tmp_path / "r"))
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], err
+    assert not (tmp_path / "r").exists()
+
+
+def test_unwritable_out_and_existing_run(tmp_path):
+    (tmp_path / "file").write_text("x")
+    rc, _, err = bench("train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "16",
+                       "--out", str(tmp_path / "file" / "r"))
+    assert rc == 2 and "cannot write to output folder" in err and "writable --out" in err
+    common = ["train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "16", "--eval-freq", "0",
+              "--no-progress", "--set", "net_arch=[8]", "--out", str(tmp_path / "r")]
+    rc, out, _ = bench(*common)
+    assert rc == 0 and "seed 0: complete, 20 steps" in out  # whole A2C rollouts of 5
+    before = (tmp_path / "r/Pendulum-v1/a2c/seed0/manifest.json").read_text()
+    rc, _, err = bench(*common)
+    assert rc == 2 and "already exists" in err and "--resume" in err and "--force" in err
+    assert (tmp_path / "r/Pendulum-v1/a2c/seed0/manifest.json").read_text() == before  # nothing lost
+    rc, _, err = bench(*common, "--resume", "--force")
+    assert rc == 2 and "exclude each other" in err
+
+
+def test_two_workers_train_two_seeds(tmp_path):
+    rc, out, err = bench("train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "200", "--seeds", "0-1",
+                         "--workers", "2", "--eval-freq", "100", "--eval-episodes", "1", "--set", "net_arch=[8]",
+                         "--out", str(tmp_path / "r"))
+    assert rc == 0, err
+    for seed in (0, 1):
+        m = json.loads((tmp_path / f"r/Pendulum-v1/a2c/seed{seed}/manifest.json").read_text())
+        assert m["status"] == "complete" and m["seed"] == seed and m["torch_threads"] == 1
+
+
+def test_evaluate_cli_prints_aggregate_and_lists_skipped(tmp_path):
+    (tmp_path / "r/x/ppo/seed0").mkdir(parents=True)
+    (tmp_path / "r/x/ppo/seed0/manifest.json").write_text(json.dumps({"env": "x", "algo": "ppo", "seed": 0,
+                                                                      "status": "running"}))
+    rc, out, err = bench("evaluate", "--runs", str(tmp_path / "r"), "--episodes", "2", "--out", str(tmp_path / "rep"))
+    assert rc == 1  # nothing could be evaluated
+    assert "run status is 'running'" in (tmp_path / "rep/skipped.md").read_text()

@@ -1,0 +1,81 @@
+"""One contract for every registry entry: each algorithm trains on each suite env at a
+smoke budget, its run folder loads with the plain library class, and `bench evaluate`
+turns the folders into the three tables in three formats."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from bench.config import RunSpec
+from bench.evaluate import evaluate_runs
+from bench.registry import ALGOS, ENVS
+from bench.train import train
+
+GYM_ENVS = [e for e, entry in ENVS.items() if entry.family in ("box2d", "mujoco")]
+# Smoke overrides: tiny networks and rollouts so 24 runs fit in CI; learning starts early.
+SMOKE = {
+    "vpg": {"n_steps": 64, "vf_iters": 2},
+    "trpo": {"n_steps": 64, "batch_size": 64},
+    "ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+    "a2c": {"n_steps": 8},
+    "sac": {"learning_starts": 100, "batch_size": 32, "buffer_size": 1000},
+    "td3": {"learning_starts": 100, "batch_size": 32, "buffer_size": 1000},
+}
+STEPS = 256
+
+
+@pytest.fixture(scope="module")
+def smoke_runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("contract")
+    results = {}
+    for env in GYM_ENVS:
+        for algo in ALGOS:
+            spec = RunSpec(env=env, algo=algo, seed=0, timesteps=STEPS, out=root / "results",
+                           overrides=dict(SMOKE[algo], net_arch=[16]), eval_freq=128, eval_episodes=1,
+                           progress=False)
+            results[(env, algo)] = train(spec)
+    return root, results
+
+
+@pytest.mark.parametrize("algo", list(ALGOS))
+@pytest.mark.parametrize("env", GYM_ENVS)
+def test_every_algo_trains_on_every_env(smoke_runs, env, algo):
+    _root, results = smoke_runs
+    r = results[(env, algo)]
+    m = json.loads((r.run_dir / "manifest.json").read_text())
+    assert m["status"] == "complete" and m["env"] == env and m["algo"] == algo
+    assert m["steps_done"] >= STEPS
+    ev = pd.read_csv(r.run_dir / "eval.csv")
+    assert ev["timesteps"].iloc[0] == 0 and ev["timesteps"].iloc[-1] == m["steps_done"]
+    cls = ALGOS[algo].load_class()
+    model = cls.load(r.run_dir / "model.zip", device="cpu")
+    assert model.num_timesteps == m["steps_done"]
+    assert (r.run_dir / "vecnormalize.pkl").is_file() == bool(m["hyperparams"]["normalize"])
+
+
+def test_evaluate_writes_tables_in_three_formats(smoke_runs):
+    root, _ = smoke_runs
+    # a broken run and an unfinished run are listed, not fatal
+    broken = root / "results" / "Hopper-v5" / "ppo" / "seed9"
+    broken.mkdir(parents=True)
+    (broken / "manifest.json").write_text("{not json")
+    out = evaluate_runs(root / "results", episodes=2, out=root / "reports", progress=False)
+    assert len(out.episodes) == len(GYM_ENVS) * len(ALGOS) * 2
+    reports = root / "reports"
+    for env in GYM_ENVS:
+        for ext in ("csv", "md", "tex"):
+            assert (reports / f"test_rewards_{env}.{ext}").is_file()
+        table = pd.read_csv(reports / f"test_rewards_{env}.csv", index_col=0)
+        assert list(table.index) == ["Test-1", "Test-2", "Mean (1-2)"]
+        assert sorted(table.columns) == sorted(ALGOS)
+        sub = out.episodes[out.episodes["env"] == env]
+        for algo in ALGOS:
+            assert table.loc["Mean (1-2)", algo] == pytest.approx(sub[sub["algo"] == algo]["return"].mean())
+    agg = pd.read_csv(reports / "aggregate.csv")
+    assert len(agg) == len(GYM_ENVS) * len(ALGOS) and (agg["n_episodes"] == 2).all()
+    assert "\\begin{tabular}" in (reports / "aggregate.tex").read_text()
+    assert "| env" in (reports / "aggregate.md").read_text()
+    skipped = pd.read_csv(reports / "skipped.csv")
+    assert skipped["run_dir"].tolist() == [str(broken)]
+    assert "unreadable manifest.json" in skipped["reason"].iloc[0]
