@@ -40,7 +40,10 @@ def find_runs(root: Path) -> list[Path]:
                         f"(e.g. results/)")
     if (root / "manifest.json").is_file():
         return [root]
-    return sorted(p.parent for p in root.rglob("manifest.json") if "checkpoints" not in p.parts)
+    # bench tune's trial folders (tune-*/) are not benchmark runs: evaluate them by pointing --runs inside
+    return sorted(p.parent for p in root.rglob("manifest.json")
+                  if "checkpoints" not in p.parts
+                  and not any(part.startswith("tune-") for part in p.relative_to(root).parts))
 
 
 @dataclass
