@@ -38,9 +38,16 @@ def run(args) -> int:
         params = f"  params: {', '.join(e.task_params)}" if e.task_params else ""
         print(f"  {e.id:<18} {e.family:<8} eval {e.eval_freq:>6} x {e.eval_episodes:<3} {e.description}{params}")
     print("  (any other registered Gymnasium id works by name too)")
-    print("\nAlgorithms (class; tuned-preset defaults per env with `bench list --algo NAME`):")
+    from bench.config import algo_schema
+
+    print("\nAlgorithms (class defaults; the tuned preset per env: `bench list --algo NAME --env ENV`):")
     for a in ALGOS.values():
+        schema = algo_schema(a.name)
+        keys = [k for k in ("learning_rate", "gamma", "gae_lambda", "n_steps", "batch_size", "ent_coef", "tau",
+                            "vf_iters") if k in schema]
+        defaults = ", ".join(f"{k}={schema[k][1]}" for k in keys)
         print(f"  {a.name:<5} {a.kind:<10} {a.class_path:<24} {a.description}")
+        print(f"        {defaults}")
     print("\nPresets:")
     for name in available_presets():
         print(f"  {name:<8} {load_preset(name).get('description', '')}")
