@@ -202,7 +202,8 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None):
 
         def report(step: int, value: float) -> bool:
             trial.report(value, step)
-            return trial.should_prune()
+            # the final evaluation ends training anyway: a trial that got there is complete
+            return step < settings.timesteps and trial.should_prune()
 
         lock, infos, errors = run_seeds(settings, hp, trial.number, report, train_fn)
         trial.set_user_attr("seed_runs", infos)
