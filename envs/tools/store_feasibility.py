@@ -38,7 +38,8 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
     b = env.unwrapped
     m, d = b.model, b.data
     limit = m.actuator_forcerange[:, 1]
-    speeds, torques, sat, apex, min_up = [], [], 0, 0.0, 1.0
+    speeds, torques, sat, apex, min_up, over = [], [], 0, 0.0, 1.0, 0
+    vmax = np.tile([52.4, 28.6, 28.6], 4)
     n = 0
     for a in actions:
         d.ctrl[:] = STAND_POSE + ACTION_SCALE * np.clip(a, -1, 1)
@@ -47,6 +48,7 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
             speeds.append(np.abs(d.qvel[6:]).copy())
             torques.append(np.abs(d.actuator_force).copy())
             sat += int(np.any(np.abs(d.actuator_force) >= limit - 1e-6))
+            over += int(np.any(np.abs(d.qvel[6:]) > vmax))
             apex = max(apex, float(d.qpos[2]))
             min_up = min(min_up, float(1 - 2 * (d.qpos[4] ** 2 + d.qpos[5] ** 2)))
             n += 1
@@ -54,6 +56,7 @@ def physical_stats(env_id: str, h: float, x: float, actions: np.ndarray) -> dict
     return {
         "peak_joint_speed_rad_s": {"abduction": float(sp[:, 0].max()), "hip": float(sp[:, 1].max()), "knee": float(sp[:, 2].max())},
         "urdf_speed_limit_rad_s": {"abduction": 52.4, "hip": 28.6, "knee": 28.6},
+        "share_of_physics_steps_over_a_speed_limit": round(over / n, 4),
         "peak_torque_Nm": {"abduction": float(tq[:, 0].max()), "hip": float(tq[:, 1].max()), "knee": float(tq[:, 2].max())},
         "torque_limit_Nm": {"abduction": 20.0, "hip": 55.0, "knee": 55.0},
         "share_of_physics_steps_with_a_saturated_motor": round(sat / n, 3),
@@ -92,7 +95,7 @@ def main() -> None:
         "make_kwargs": {"reset_noise_scale": 0.0},
         "n_steps": int(len(kept)), "control_dt_s": env.unwrapped.dt, "first_success_step": int(first),
         "first_success_time_s": round((first + 1) * env.unwrapped.dt, 3),
-        "terminated": False, "source": {k: meta[k] for k in ("evals", "wall_s", "knot_steps") if k in meta},
+        "terminated": False, "source": {k: meta[k] for k in ("evals", "wall_s", "knot_steps", "search_min_up_z") if k in meta},
         "found_by": "envs/tools/feasibility_cma.py (CMA-ES over knots of sagittally symmetric joint offsets)",
         **physical_stats(env_id, h, x, kept),
     }
