@@ -260,3 +260,17 @@ def test_resized_block_collides_like_a_compiled_one(h, x):
             mujoco.mj_forward(m, d)
             out.append(sorted((c.geom1, c.geom2, round(c.dist, 9)) for c in d.contact[: d.ncon]))
         assert out[0] == out[1]
+
+
+def test_mjcf_asset_matches_its_generator(tmp_path):
+    import importlib.util
+
+    from envs.laikago import ASSET_PATH
+
+    gen = ASSET_PATH.parents[1] / "tools" / "make_laikago_xml.py"
+    spec = importlib.util.spec_from_file_location("make_laikago_xml", gen)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.OUT = tmp_path / "laikago.xml"
+    mod.main()
+    assert mod.OUT.read_text() == ASSET_PATH.read_text(), "rerun envs/tools/make_laikago_xml.py"
