@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from bench.errors import UserError
-from bench.io import atomic_path, atomic_write_csv, atomic_write_text, read_json
+from bench.io import atomic_path, atomic_write_csv, atomic_write_text, ensure_writable_dir, read_json
 
 TEST_SEED_BASE = 1_000_000
 FIXED_COLUMNS = ["env", "algo", "seed", "run_dir", "episode", "return", "length"]
@@ -185,7 +185,7 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
         raise UserError(f"--episodes must be positive, got {episodes}")
     swept = parse_sweep(sweep)
     run_dirs = find_runs(runs)
-    _check_writable(out)
+    ensure_writable_dir(out)
     rows: list[dict[str, Any]] = []
     skipped: list[tuple[str, str]] = []
     for run_dir in run_dirs:
@@ -209,16 +209,6 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
         df = pd.DataFrame(columns=FIXED_COLUMNS)
     files = write_tables(df, out, skipped, sweep_param=swept[0] if swept else None)
     return EvalOutput(df, skipped, files)
-
-
-def _check_writable(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with atomic_path(out / ".write-test") as tmp:
-            tmp.write_text("")
-        (out / ".write-test").unlink()
-    except OSError as exc:
-        raise UserError(f"cannot write to output folder '{out}' ({exc.strerror or exc}); choose a writable --out")
 
 
 # ---------------------------------------------------------------------------- tables

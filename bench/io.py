@@ -59,3 +59,21 @@ def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     return repr(obj)
+
+
+def ensure_writable_dir(folder: Path | str, flag: str = "--out") -> None:
+    """Create ``folder`` (and parents) and check a file can be written there.
+
+    Raises :class:`bench.errors.UserError` naming ``flag`` when it cannot.
+    """
+    from bench.errors import UserError
+
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with atomic_path(folder / ".write-test") as tmp:
+            tmp.write_text("ok")
+        (folder / ".write-test").unlink()
+    except OSError as exc:
+        raise UserError(f"cannot write to output folder '{folder}' ({exc.strerror or exc}); "
+                        f"choose a writable {flag}") from None

@@ -26,7 +26,7 @@ import numpy as np
 from bench import __version__
 from bench.config import RunSpec, model_kwargs, resolve_hyperparams
 from bench.errors import UserError
-from bench.io import atomic_path, atomic_write_csv, atomic_write_json, read_json
+from bench.io import atomic_path, atomic_write_csv, atomic_write_json, ensure_writable_dir, read_json
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
 
@@ -71,18 +71,6 @@ def _check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
     return env, algo, hp
 
 
-def _probe_writable(folder: Path) -> None:
-    """Create ``folder`` (and parents) and check a file can be written there."""
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with atomic_path(folder / ".write-test") as tmp:
-            tmp.write_text("ok")
-        (folder / ".write-test").unlink()
-    except OSError as exc:
-        raise UserError(f"cannot write to output folder '{folder}' ({exc.strerror or exc}); "
-                        f"choose a writable --out") from None
-
-
 def _prepare_run_dir(run_dir: Path, spec: RunSpec, hp: dict[str, Any]) -> dict[str, Any] | None:
     """Validate the run folder against --resume/--force; return the old manifest to resume."""
     manifest_path = run_dir / MANIFEST
@@ -108,7 +96,7 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, hp: dict[str, Any]) -> dict[s
                     status = " (unreadable manifest)"
             raise UserError(f"run folder '{run_dir}' already exists{status}; pass --resume to continue "
                             f"or extend it, or --force to overwrite it")
-    _probe_writable(run_dir)
+    ensure_writable_dir(run_dir)
     return None
 
 
