@@ -19,7 +19,7 @@ are aggregated (--aggregate mean: mean over seeds; iqm: IQM of all episodes of a
 the value reported to Optuna (and used for pruning) is the mean of that aggregate over the
 last --objective-window evaluations (default 3). The trial's objective is the last such
 value: the mean of the last 3 evaluations at the end of training, never one noisy
-evaluation. See studies/README.md.
+evaluation. The step-0 evaluation (untrained policy) is not reported. See studies/README.md.
 
 --trials N is the study's total target (COMPLETE + PRUNED trials): rerunning the same
 command continues the study; a larger N extends it. Storage: a journal file

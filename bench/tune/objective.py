@@ -10,7 +10,8 @@ Optuna at that step is the mean of the aggregate over the last
 ``--objective-window`` evaluations (default 3) up to that step.  The trial's
 objective is the last intermediate value: the mean of the last 3 evaluations
 at the end of training.  So neither pruning nor the final score rests on one
-noisy evaluation.
+noisy evaluation.  The evaluation at step 0 (the untrained policy) is recorded
+but neither reported nor averaged.
 
 Seeds in lockstep
 -----------------
@@ -116,7 +117,14 @@ class Lockstep:
         step = max(s for s, _ in got.values())
         agg = aggregate([r for _, r in got.values()], self.how)
         self.history.append((step, agg))
-        recent = [v for _, v in self.history[-self.window:]]
+        if step == 0:
+            # the untrained policy: the same in every trial with the same seeds and network, so it
+            # says nothing about the hyperparameters, and as a trial's "best so far" it would shield
+            # non-learning trials from the median pruner
+            self.decided[n] = True
+            self.cond.notify_all()
+            return
+        recent = [v for s, v in self.history if s > 0][-self.window:]
         value = float(np.mean(recent))
         self.values.append((step, value))
         stop = bool(self.report(step, value)) if np.isfinite(value) else True

@@ -25,6 +25,17 @@ def load() -> str:
     return "{:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
 
 
+_SPIN = "import time; t = time.perf_counter(); x = 0\nfor i in range(20_000_000): x += i\nprint(time.perf_counter() - t)"
+
+
+def parallelism() -> float:
+    """How many cores two CPU-bound processes get right now (2.0 on an idle 2-core machine)."""
+    one = float(subprocess.run([sys.executable, "-c", _SPIN], capture_output=True, text=True).stdout)
+    procs = [subprocess.Popen([sys.executable, "-c", _SPIN], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    two = [float(p.communicate()[0]) for p in procs]
+    return round(2 * one / max(two), 2)
+
+
 def run(tmp: Path, label: str, trials: int, workers: int, pruner: str, algo: str, env: str, timesteps: int,
         eval_freq: int, extra: list[str]) -> dict:
     storage = tmp / f"{label}.journal"
@@ -32,10 +43,16 @@ def run(tmp: Path, label: str, trials: int, workers: int, pruner: str, algo: str
            "--timesteps", str(timesteps), "--eval-freq", str(eval_freq), "--eval-episodes", "2",
            "--workers", str(workers), "--pruner", pruner, "--storage", str(storage), "--out", str(tmp / "runs"),
            "--report-dir", str(tmp / "reports"), "--study-name", label, "--seed", "0", *extra]
+    import resource
+
     before = load()
+    par = parallelism()
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
     wall = time.perf_counter() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     if proc.returncode:
         raise SystemExit(proc.stdout + proc.stderr)
     import optuna
@@ -47,18 +64,19 @@ def run(tmp: Path, label: str, trials: int, workers: int, pruner: str, algo: str
     steps = sum(max(t.intermediate_values or {0: 0}) for t in study.trials)
     return {"config": label, "workers": workers, "pruner": pruner, "trials": trials,
             "complete": states.count("COMPLETE"), "pruned": states.count("PRUNED"), "wall_s": round(wall, 1),
-            "trials_per_hour": round(3600 * trials / wall, 1), "train_steps": int(steps),
-            "load_before": before, "load_after": load()}
+            "trials_per_hour": round(3600 * trials / wall, 1), "cpu_s": round(cpu, 1),
+            "cpu_per_wall": round(cpu / wall, 2), "train_steps": int(steps),
+            "load_before": before, "load_after": load(), "parallelism_2proc": par}
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--algo", default="ppo")
-    p.add_argument("--env", default="Pendulum-v1")
-    p.add_argument("--timesteps", type=int, default=4000)
-    p.add_argument("--eval-freq", type=int, default=500)
+    p.add_argument("--env", default="Hopper-v5")
+    p.add_argument("--timesteps", type=int, default=6000)
+    p.add_argument("--eval-freq", type=int, default=1000)
     p.add_argument("--trials", type=int, default=8)
-    p.add_argument("--prune-trials", type=int, default=14)
+    p.add_argument("--prune-trials", type=int, default=16)
     p.add_argument("--out", type=Path, default=Path("reports/tune"))
     a = p.parse_args(argv)
     extra = ["--set", "net_arch=[64, 64]", "--set", "n_steps=512", "--set", "batch_size=64"]
@@ -80,7 +98,9 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} cores, measured {time.strftime('%Y-%m-%d %H:%M')})", "",
           "| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
     md += ["| " + " | ".join(str(v) for v in r) + " |" for r in df.itertuples(index=False)]
-    md += ["", f"2 workers / 1 worker trials per hour: {speedup:.2f}x; median pruning saves {100 * saving:.0f} % "
+    md += ["", "parallelism_2proc: two CPU-bound Python loops run just before each configuration, "
+           "2 x (time of one alone) / (time of two together): 2.0 = two free cores, 1.0 = one.",
+           "", f"2 workers / 1 worker trials per hour: {speedup:.2f}x; median pruning saves {100 * saving:.0f} % "
            f"of the wall time at {a.prune_trials} trials."]
     atomic_write_text(a.out / "speed.md", "\n".join(md) + "\n")
     print("\n".join(md[-1:]))

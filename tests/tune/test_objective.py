@@ -64,10 +64,11 @@ def test_lockstep_reports_window_mean_of_seed_aggregate():
         t.start()
     for t in threads:
         t.join()
-    # aggregate at step s = mean(s, 10 + s) = 5 + s; value = mean of the last 3 aggregates
-    assert [s for s, _ in reported] == [0, 1, 2, 3]
-    assert [v for _, v in reported] == pytest.approx([5.0, 5.5, 6.0, 7.0])
+    # aggregate at step s = mean(s, 10 + s) = 5 + s; value = mean of the last 3 aggregates after step 0
+    assert [s for s, _ in reported] == [1, 2, 3]
+    assert [v for _, v in reported] == pytest.approx([6.0, 6.5, 7.0])
     assert lock.objective == pytest.approx(7.0)
+    assert lock.history[0] == (0, 5.0)  # step 0 is recorded, not reported
 
 
 def test_study_objective_is_mean_of_last_three_evaluations(tmp_path):
@@ -79,7 +80,7 @@ def test_study_objective_is_mean_of_last_three_evaluations(tmp_path):
     t = study.trials[0]
     # seed k returns mean k + s/100 + 1; mean over seeds 0, 1 = s/100 + 1.5; last three steps 200..400
     assert t.value == pytest.approx(np.mean([3.5, 4.5, 5.5]))
-    assert t.intermediate_values[0] == pytest.approx(1.5)
+    assert 0 not in t.intermediate_values and t.intermediate_values[100] == pytest.approx(2.5)
     assert t.user_attrs["seeds"] == [0, 1] and t.user_attrs["suite_version"] == "0.1.0"
     assert t.user_attrs["run_dir"].endswith("tune-s/trial0")
     assert {c[1] for c in train.calls} == {0, 1} and len(train.calls) == 6  # 3 trials x 2 seeds
