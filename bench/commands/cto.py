@@ -1,0 +1,94 @@
+"""``bench cto``: curricular trajectory optimisation (CMA-ES) -> reference-trajectory buffer.
+
+Heavy imports (MuJoCo, cmaes, matplotlib) happen inside :func:`run`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = """\
+Solve M block heights in order, 0 .. --max-height (0.05 m apart by default), with CMA-ES over
+open-loop keyframes (bench/cto/trajectory.py), each stage warm-started from the previous best;
+then, with the same total number of evaluations, vanilla CMA-ES on the hardest height alone.
+Writes <out>/curricular/ and <out>/vanilla/ (buffer.npz + buffer.json, history.csv,
+manifest.json, stage checkpoints) and <out>/comparison.{csv,md}, curves.png. A rerun with the
+same settings resumes after the last finished stage.
+"""
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("cto", help="curricular trajectory optimisation (CMA-ES) and its trajectory buffer",
+                              description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", required=True, help="hurdle | jump_up (jumpup accepted)")
+    p.add_argument("--stages", type=int, default=9, help="curriculum stages M (default 9)")
+    p.add_argument("--max-height", type=float, default=0.4, help="hardest block height, m (default 0.4)")
+    p.add_argument("--x", type=float, default=0.0, help="block position x during optimisation (default 0)")
+    p.add_argument("--iterations", type=int, default=100, help="max CMA-ES generations per stage (default 100)")
+    p.add_argument("--extra-iterations", type=int, default=15,
+                   help="generations a stage keeps going after its first success (default 15)")
+    p.add_argument("--popsize", type=int, default=24, help="CMA-ES population (default 24)")
+    p.add_argument("--sigma0", type=float, default=0.4, help="initial step size from standing (default 0.4)")
+    p.add_argument("--sigma-warm", type=float, default=0.25, help="step size of warm-started stages (default 0.25)")
+    p.add_argument("--horizon-steps", type=int, default=120, help="control steps per trajectory (default 120 = 3.6 s)")
+    p.add_argument("--knot-steps", type=int, default=5, help="control steps between keyframes (default 5)")
+    p.add_argument("--workers", type=int, default=2, help="mujoco.rollout threads (results do not depend on it)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=None, help="run folder (default results/cto/<task>)")
+    p.add_argument("--reports", type=Path, default=None,
+                   help="also write the table/curves/strip to this folder (e.g. reports/cto)")
+    p.add_argument("--no-vanilla", action="store_true", help="skip the vanilla baseline")
+    p.add_argument("--report-only", action="store_true", help="only rebuild table, curves (and --strip) from <out>")
+    p.add_argument("--strip", action="store_true",
+                   help="render a picture strip of the hardest solved stage (needs MUJOCO_GL=egl or osmesa)")
+    p.add_argument("--measure", action="store_true",
+                   help="measure bench cto's evaluation rate vs raw mujoco.rollout on the same model, then exit")
+    p.set_defaults(func=run)
+
+
+def _task(name: str) -> str:
+    from bench.errors import UserError
+
+    t = {"jumpup": "jump_up", "jump_up": "jump_up", "jump-up": "jump_up", "hurdle": "hurdle"}.get(name.lower())
+    if t is None:
+        raise UserError(f"--task must be hurdle or jump_up (jumpup), got '{name}'")
+    return t
+
+
+def run(args) -> int:
+    import json
+
+    from bench.cto.optimize import CTOConfig
+
+    cfg = CTOConfig(task=_task(args.task), stages=args.stages, max_height=args.max_height, x=args.x,
+                    iterations=args.iterations, extra_iterations=args.extra_iterations, popsize=args.popsize,
+                    sigma0=args.sigma0, sigma_warm=args.sigma_warm, horizon_steps=args.horizon_steps,
+                    knot_steps=args.knot_steps, seed=args.seed, workers=args.workers)
+    cfg.validate()
+    out = args.out or Path("results/cto") / cfg.task
+    if args.measure:
+        from bench.cto.measure import measure_rate
+        from bench.io import atomic_write_json
+
+        r = measure_rate(cfg)
+        print(json.dumps(r, indent=2))
+        if args.out:
+            atomic_write_json(Path(args.out) / "rate.json", r)
+        return 0
+    if not args.report_only:
+        from bench.cto.run import run_task
+
+        run_task(cfg, out, vanilla=not args.no_vanilla)
+    if args.report_only or args.reports:
+        from bench.cto.report import write_comparison
+        from bench.errors import UserError
+
+        if not (out / "vanilla" / "manifest.json").exists() or not (out / "curricular" / "manifest.json").exists():
+            raise UserError(f"{out} has no finished curricular and vanilla runs; run `bench cto --task {cfg.task}` first")
+        write_comparison(out, args.reports)
+    if args.strip:
+        from bench.cto.report import write_strip
+
+        print(f"strip: {write_strip(out, args.reports)}")
+    return 0

@@ -1,0 +1,193 @@
+"""The reference-trajectory buffer B = {(s_k, u_k, v_k)} written by ``bench cto``.
+
+Format: two files side by side, ``buffer.npz`` (arrays) and ``buffer.json``
+(manifest). Stage k's trajectory has ``length[k]`` = L_k control steps
+(up to the first termination, or the whole horizon T); arrays are padded to T
+with NaN after that.
+
+``buffer.npz``
+  ``qpos``     (M, T+1, 19)  trunk position 0:3, quaternion (w,x,y,z) 3:7, joints 7:19; index 0 = start
+  ``qvel``     (M, T+1, 18)  trunk linear (world) 0:3, angular 3:6, joints 6:18
+  ``obs``      (M, T+1, 55)  the env's observations along the trajectory (OBS_LAYOUT)
+  ``actions``  (M, T, 12)    env actions in [-1, 1] (u_k); step t gives state t+1
+  ``rewards``  (M, T)        env rewards
+  ``params``   (M, dim)      CMA-ES keyframe vector that produced the actions
+  ``height``, ``x``, ``objective``, ``returns`` (M,) float; ``length``, ``first_success_step`` (M,) int
+  (-1 = never); ``is_success`` (M,) bool
+
+``buffer.json``
+  ``schema`` (1), ``kind`` ("cto-buffer"), ``task``, ``env_id``, ``env_kwargs`` (constructor
+  kwargs, ``reset_noise_scale`` 0), ``reset_seed``, ``stages`` (one dict per stage: ``stage``,
+  ``height``, ``x``, ``reset_options``, ``objective``, ``return``, ``is_success``, ``length``,
+  ``first_success_step``, ``min_up_z``), ``parametrisation``, ``objective`` (its formula),
+  ``npz_sha256``.
+
+Replay: ``gym.make(env_id, **env_kwargs)``, ``env.reset(seed=reset_seed,
+options=stages[k]["reset_options"])``, then ``env.step(actions[k, t])`` for
+t < length[k] reproduces ``qpos[k, :L+1]`` bit for bit and ends with
+``info["is_success"] == is_success[k]`` (see :meth:`Buffer.replay`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bench.errors import UserError
+
+SCHEMA = 1
+ARRAYS = ("qpos", "qvel", "obs", "actions", "rewards", "params", "height", "x", "objective", "returns",
+          "length", "first_success_step", "is_success")
+
+
+@dataclass
+class Buffer:
+    manifest: dict
+    arrays: dict
+
+    @property
+    def task(self) -> str:
+        return self.manifest["task"]
+
+    @property
+    def env_id(self) -> str:
+        return self.manifest["env_id"]
+
+    def __len__(self) -> int:
+        return len(self.manifest["stages"])
+
+    @property
+    def heights(self) -> np.ndarray:
+        return self.arrays["height"]
+
+    def trajectory(self, k: int) -> dict:
+        """Stage k's unpadded (s_k, u_k, v_k): qpos, qvel, obs (L+1, .), actions, rewards (L, .)."""
+        L = int(self.arrays["length"][k])
+        a = self.arrays
+        return {"qpos": a["qpos"][k, : L + 1], "qvel": a["qvel"][k, : L + 1], "obs": a["obs"][k, : L + 1],
+                "actions": a["actions"][k, :L], "rewards": a["rewards"][k, :L],
+                "task": {"height": float(a["height"][k]), "x": float(a["x"][k])},
+                "is_success": bool(a["is_success"][k]), "objective": float(a["objective"][k])}
+
+    def for_height(self, h: float) -> int:
+        """Index of the stage with the smallest height >= h (seed 000's rule), else the highest."""
+        hs = self.heights
+        idx = np.flatnonzero(hs >= h - 1e-9)
+        return int(idx[np.argmin(hs[idx])]) if idx.size else int(np.argmax(hs))
+
+    def make_env(self, **extra):
+        import gymnasium as gym
+
+        import envs  # noqa: F401
+
+        return gym.make(self.env_id, **self.manifest["env_kwargs"], **extra)
+
+    def replay(self, k: int, env=None) -> dict:
+        """Replay stage k through env.step; returns qpos, is_success, terminated and whether
+        the states match the stored ones exactly."""
+        from envs.laikago import replay_actions
+
+        own = env is None
+        env = env or self.make_env()
+        try:
+            tr = self.trajectory(k)
+            st = self.manifest["stages"][k]
+            out = replay_actions(env, tr["actions"], seed=self.manifest["reset_seed"],
+                                 options=st["reset_options"])
+        finally:
+            if own:
+                env.close()
+        same = out["qpos"].shape == tr["qpos"].shape and bool(np.array_equal(out["qpos"], tr["qpos"]))
+        return {**out, "states_match": same}
+
+
+def _sha256(b: bytes) -> str:
+    return hashlib.sha256(b).hexdigest()
+
+
+def save_buffer(path_npz: Path, manifest: dict, arrays: dict) -> None:
+    """Write ``buffer.npz`` then ``buffer.json`` (with the npz's sha256), both atomically."""
+    from bench.io import atomic_path, atomic_write_json
+
+    path_npz = Path(path_npz)
+    missing = [k for k in ARRAYS if k not in arrays]
+    if missing:
+        raise ValueError(f"buffer arrays missing: {missing}")
+    bio = io.BytesIO()
+    np.savez_compressed(bio, **{k: np.asarray(arrays[k]) for k in ARRAYS})
+    data = bio.getvalue()
+    with atomic_path(path_npz) as tmp:
+        tmp.write_bytes(data)
+    atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": SCHEMA, "kind": "cto-buffer",
+                                                      "npz_sha256": _sha256(data)})
+
+
+def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
+    """Load and validate a buffer (``buffer.npz`` / ``buffer.json`` / their folder).
+
+    Raises :class:`bench.errors.UserError` with a one-line message when a file is
+    missing, from another ``task``, or corrupt (checksum, shapes, values).
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "buffer.npz"
+    npz, js = p.with_suffix(".npz"), p.with_suffix(".json")
+    for f in (npz, js):
+        if not f.exists():
+            raise UserError(f"CTO buffer file {f} does not exist; run `bench cto --task ...` first or "
+                            f"pass the folder that holds buffer.npz and buffer.json")
+    try:
+        man = json.loads(js.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"CTO buffer manifest {js} is not valid JSON ({exc}); rewrite it with `bench cto`") from None
+    if not isinstance(man, dict) or man.get("kind") != "cto-buffer" or man.get("schema") != SCHEMA:
+        raise UserError(f"{js} is not a CTO buffer manifest of schema {SCHEMA}; rewrite it with `bench cto`")
+    if task is not None and man.get("task") != task:
+        raise UserError(f"CTO buffer {npz} is for task '{man.get('task')}', not '{task}'; "
+                        f"pass the buffer of the {task} run (results/cto/{task}/...)")
+    data = npz.read_bytes()
+    if _sha256(data) != man.get("npz_sha256"):
+        raise UserError(f"CTO buffer {npz} is corrupt (checksum differs from {js.name}); "
+                        f"restore it from git or rerun `bench cto`")
+    try:
+        with np.load(io.BytesIO(data)) as z:
+            arrays = {k: z[k] for k in ARRAYS}
+    except (KeyError, ValueError, OSError, zipfile.BadZipFile) as exc:
+        raise UserError(f"CTO buffer {npz} cannot be read ({type(exc).__name__}: {exc}); rerun `bench cto`") from None
+    _validate(arrays, man, npz)
+    return Buffer(man, arrays)
+
+
+def _validate(a: dict, man: dict, npz: Path) -> None:
+    def bad(msg):
+        raise UserError(f"CTO buffer {npz} is inconsistent: {msg}; rerun `bench cto`")
+
+    M = len(man.get("stages", []))
+    if M < 1:
+        bad("no stages")
+    T = a["actions"].shape[1] if a["actions"].ndim == 3 else -1
+    shapes = {"qpos": (M, T + 1, 19), "qvel": (M, T + 1, 18), "obs": (M, T + 1, 55), "actions": (M, T, 12),
+              "rewards": (M, T)}
+    for k, s in shapes.items():
+        if a[k].shape != s:
+            bad(f"{k} has shape {a[k].shape}, expected {s}")
+    for k in ("height", "x", "objective", "returns", "length", "first_success_step", "is_success"):
+        if a[k].shape != (M,):
+            bad(f"{k} has shape {a[k].shape}, expected ({M},)")
+    for k in range(M):
+        L = int(a["length"][k])
+        if not (1 <= L <= T):
+            bad(f"stage {k} length {L} outside [1, {T}]")
+        if not (np.all(np.isfinite(a["qpos"][k, : L + 1])) and np.all(np.isfinite(a["actions"][k, :L]))):
+            bad(f"stage {k} has non-finite states or actions")
+        if np.abs(a["actions"][k, :L]).max() > 1.0:
+            bad(f"stage {k} has actions outside [-1, 1]")
+        st = man["stages"][k]
+        if abs(st["height"] - float(a["height"][k])) > 1e-12 or bool(st["is_success"]) != bool(a["is_success"][k]):
+            bad(f"stage {k} manifest and arrays disagree")

@@ -1,0 +1,292 @@
+"""CMA-ES over a curriculum of block heights (seed 000's CTO), and the vanilla baseline.
+
+Curricular run: M stages at heights ``linspace(0, max_height, M)`` (0.05 m apart
+for the defaults M = 9, 0.4 m). Stage 0 starts CMA-ES at the standing pose
+(all-zero keyframes) with ``sigma0``; stage k > 0 starts at the **best solution
+of stage k-1** with ``sigma_warm``.
+
+Step size. ``sigma0 = 0.4`` (in action units, 1 = the full half-range of a
+joint: 0.4 is 0.48 rad of hip, 0.4 rad of knee) is the setting of the
+feasibility search that solved every height; from standing, a jump has to be
+found, which needs a wide search. ``sigma_warm = 0.25``: a 0.05 m raise of the
+block changes the needed motion a little (the previous solution often clears
+the next height with small changes to the take-off), so the search should stay
+near the warm start and not forget it — at 0.4 a third of the population moves
+some knot by more than 1 unit and lands on clipped, unrelated motions — while
+it must stay wide enough to escape the neighbourhood if the old jump is too low
+(open-loop jumps are chaotic: 1e-3 changes already alter the outcome, so 0.25 is
+still a broad search in outcome space). CMA-ES adapts sigma from there.
+
+Stage stop: after ``iterations`` generations, or ``extra_iterations``
+generations after the stage's first success (to polish the objective), so
+that easy stages do not eat the budget. The vanilla baseline runs CMA-ES on
+the hardest height alone, from the standing pose with ``sigma0``, for the same
+total number of evaluations as the curricular run used, with no early stop.
+
+Determinism: CMA-ES seeded with ``seed + k`` at stage k (vanilla:
+``seed + 1000``); rollouts are bit-identical for any number of threads, so a run
+is the same whatever ``workers`` is. Each finished stage is checkpointed
+(``stages/stage_KK.npz``, atomic); a rerun with the same settings resumes
+after the last finished stage.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
+from bench.errors import UserError
+
+ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
+TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
+RESET_SEED = 0
+ENV_KWARGS = {"reset_noise_scale": 0.0}
+
+
+@dataclass
+class CTOConfig:
+    task: str = "hurdle"
+    stages: int = 9
+    max_height: float = 0.4
+    x: float = 0.0
+    iterations: int = 100  # max CMA-ES generations per stage
+    extra_iterations: int = 15  # generations after a stage's first success
+    popsize: int = 24
+    sigma0: float = 0.4
+    sigma_warm: float = 0.25
+    horizon_steps: int = 120
+    knot_steps: int = 5
+    seed: int = 0
+    workers: int = 2
+
+    @property
+    def par(self) -> Parametrisation:
+        return Parametrisation(self.horizon_steps, self.knot_steps)
+
+    def heights(self) -> list[float]:
+        if self.stages == 1:
+            return [float(self.max_height)]
+        return [round(float(h), 6) for h in np.linspace(0.0, self.max_height, self.stages)]
+
+    def validate(self) -> None:
+        if self.task not in ENV_IDS:
+            raise UserError(f"--task must be one of {sorted(ENV_IDS)}, got '{self.task}'")
+        if self.stages < 1:
+            raise UserError(f"--stages must be >= 1, got {self.stages}")
+        lo, hi = TASK_HEIGHT_RANGE
+        if not (lo < self.max_height <= hi):
+            raise UserError(f"--max-height must be in ({lo}, {hi}] m (the env's block height range), "
+                            f"got {self.max_height}")
+        if not (0.0 <= self.x <= 10.0):
+            raise UserError(f"--x must be in [0, 10] m (the env's block position range), got {self.x}")
+        for name in ("iterations", "popsize", "workers", "horizon_steps", "knot_steps"):
+            if getattr(self, name) < 1:
+                raise UserError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+        if self.popsize < 2:
+            raise UserError(f"--popsize must be >= 2 (CMA-ES needs a population), got {self.popsize}")
+        if self.extra_iterations < 0:
+            raise UserError(f"--extra-iterations must be >= 0, got {self.extra_iterations}")
+        if self.sigma0 <= 0 or self.sigma_warm <= 0:
+            raise UserError("--sigma0 and --sigma-warm must be > 0")
+
+    def settings(self) -> dict:
+        """What must match for a resume (workers may differ: results do not depend on it)."""
+        d = asdict(self)
+        d.pop("workers")
+        return d
+
+
+@dataclass
+class StageResult:
+    stage: int
+    height: float
+    best_params: np.ndarray
+    best_objective: float
+    is_success: bool
+    first_success_iteration: int | None
+    iterations: int
+    evaluations: int
+    wall_s: float
+    final_sigma: float
+    history: list[dict] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if k not in ("best_params", "history")}
+        return d
+
+
+def make_env(task: str, **extra):
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+
+    return gym.make(ENV_IDS[task], **ENV_KWARGS, **extra)
+
+
+class Evaluator:
+    """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
+
+    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int):
+        from envs.laikago import OpenLoopRollout
+
+        self.env = make_env(task)
+        self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
+        self.task = self.env.unwrapped.current_task
+        self.par = par
+        self.ro = OpenLoopRollout(self.env, nthread=workers)
+        self.evaluations = 0
+
+    def rollout(self, xs: np.ndarray):
+        acts = knots_to_actions(np.asarray(xs), self.par)
+        return self.ro.run(acts, tasks=[self.task] * len(acts))
+
+    def __call__(self, xs: np.ndarray):
+        res = self.rollout(xs)
+        self.evaluations += len(xs)
+        return objective(res), res
+
+    def close(self):
+        self.ro.close()
+        self.env.close()
+
+
+def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, stage: int, seed: int,
+              max_evaluations: int | None = None, early_stop: bool = True,
+              log: Callable[[str], None] = print, evals_before: int = 0, label: str = "") -> StageResult:
+    """CMA-ES at one height; returns the best solution seen (lowest objective)."""
+    from cmaes import CMA
+
+    t0 = time.time()
+    opt = CMA(mean=np.asarray(mean, dtype=np.float64).copy(), sigma=float(sigma),
+              population_size=cfg.popsize, seed=seed)
+    best_f, best_x, best_s = np.inf, np.asarray(mean, dtype=np.float64).copy(), False
+    first_succ = None
+    history = []
+    it = 0
+    evals = 0
+    max_iters = cfg.iterations if max_evaluations is None else int(np.ceil(max_evaluations / cfg.popsize))
+    for it in range(max_iters):
+        xs = np.array([opt.ask() for _ in range(opt.population_size)])
+        f, res = ev(xs)
+        evals += len(xs)
+        opt.tell(list(zip(xs, f)))
+        i = int(np.argmin(f))
+        if f[i] < best_f:
+            best_f, best_x, best_s = float(f[i]), xs[i].copy(), bool(res.is_success[i])
+        n_succ = int(res.is_success.sum())
+        if n_succ and first_succ is None:
+            first_succ = it
+        history.append({"stage": stage, "height": ev.task.height, "iteration": it,
+                        "evaluations": evals_before + evals, "gen_best": float(f[i]),
+                        "gen_median": float(np.median(f)), "best_so_far": best_f,
+                        "best_success": best_s, "gen_successes": n_succ, "sigma": float(opt._sigma)})
+        if it % 10 == 0 or it == max_iters - 1:
+            log(f"{label}stage {stage} h {ev.task.height:.2f} it {it:4d} evals {evals_before + evals:6d} "
+                f"best {best_f:8.2f} succ {int(best_s)} gen-succ {n_succ:2d}/{len(xs)} sigma {opt._sigma:.3f} "
+                f"t {time.time() - t0:5.0f}s")
+        if early_stop and first_succ is not None and it - first_succ >= cfg.extra_iterations:
+            break
+    return StageResult(stage, float(ev.task.height), best_x, best_f, best_s, first_succ, it + 1, evals,
+                       round(time.time() - t0, 2), float(opt._sigma), history)
+
+
+# ------------------------------------------------------------------ checkpoints
+def _stage_path(out: Path, k: int) -> Path:
+    return out / "stages" / f"stage_{k:02d}.npz"
+
+
+def save_stage(out: Path, r: StageResult) -> None:
+    from bench.io import atomic_path
+
+    meta = json.dumps(r.summary())
+    hist = json.dumps(r.history)
+    buf = io.BytesIO()
+    np.savez(buf, best_params=r.best_params, meta=np.array(meta), history=np.array(hist))
+    with atomic_path(_stage_path(out, r.stage)) as tmp:
+        tmp.write_bytes(buf.getvalue())
+
+
+def load_stage(out: Path, k: int) -> StageResult | None:
+    p = _stage_path(out, k)
+    if not p.exists():
+        return None
+    with np.load(p) as z:
+        meta = json.loads(str(z["meta"]))
+        hist = json.loads(str(z["history"]))
+        params = z["best_params"].copy()
+    return StageResult(best_params=params, history=hist, **meta)
+
+
+def check_resume(out: Path, mode: str, cfg: CTOConfig, extra: dict | None = None) -> None:
+    """Refuse to resume into a folder that holds a run with other settings."""
+    from bench.io import atomic_write_json, read_json
+
+    p = out / "settings.json"
+    want = {"mode": mode, **cfg.settings(), **(extra or {})}
+    if p.exists():
+        have = read_json(p)
+        if have != want:
+            diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
+            raise UserError(f"{out} holds a {have.get('mode')} run with other settings ({', '.join(diff)}); "
+                            f"use another --out or the same settings to resume")
+    else:
+        atomic_write_json(p, want)
+
+
+# ------------------------------------------------------------------ runs
+def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print) -> list[StageResult]:
+    """Curricular CTO: stages 0..M-1, each warm-started from the previous best."""
+    cfg.validate()
+    out = Path(out)
+    check_resume(out, "curricular", cfg)
+    results: list[StageResult] = []
+    mean = np.zeros(cfg.par.dim)
+    sigma = cfg.sigma0
+    evals = 0
+    for k, h in enumerate(cfg.heights()):
+        r = load_stage(out, k)
+        if r is not None:
+            log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "
+                f"success {r.is_success})")
+        else:
+            ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+            try:
+                r = run_stage(ev, mean, sigma, cfg, k, cfg.seed + k, log=log, evals_before=evals)
+            finally:
+                ev.close()
+            save_stage(out, r)
+            log(f"== stage {k} h {h:.2f} done: best {r.best_objective:.2f} success {r.is_success} "
+                f"iterations {r.iterations} evals {r.evaluations} wall {r.wall_s:.0f}s")
+        results.append(r)
+        evals += r.evaluations
+        mean, sigma = r.best_params, cfg.sigma_warm
+    return results
+
+
+def run_vanilla(cfg: CTOConfig, out: Path, total_evaluations: int,
+                log: Callable[[str], None] = print) -> StageResult:
+    """Vanilla CMA-ES on the hardest height only, from standing, for ``total_evaluations``."""
+    cfg.validate()
+    out = Path(out)
+    check_resume(out, "vanilla", cfg, {"total_evaluations": int(total_evaluations)})
+    r = load_stage(out, 0)
+    if r is not None:
+        log(f"vanilla: resumed from checkpoint (best {r.best_objective:.2f}, success {r.is_success})")
+        return r
+    h = cfg.heights()[-1]
+    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+    try:
+        r = run_stage(ev, np.zeros(cfg.par.dim), cfg.sigma0, cfg, 0, cfg.seed + 1000,
+                      max_evaluations=total_evaluations, early_stop=False, log=log, label="vanilla ")
+    finally:
+        ev.close()
+    save_stage(out, r)
+    log(f"== vanilla h {h:.2f} done: best {r.best_objective:.2f} success {r.is_success} evals {r.evaluations}")
+    return r
