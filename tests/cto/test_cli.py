@@ -1,0 +1,87 @@
+import json
+
+import numpy as np
+import pytest
+
+from bench.cli import main
+
+from .conftest import TINY
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--max-height", "0.5"], "--max-height must be in (0.0, 0.4]"),
+    (["--max-height", "-0.1"], "--max-height must be in (0.0, 0.4]"),
+    (["--stages", "0"], "--stages must be >= 1, got 0"),
+    (["--popsize", "1"], "--popsize must be >= 2"),
+    (["--x", "11"], "--x must be in [0, 10]"),
+])
+def test_bad_input(argv, msg, tmp_path, capsys):
+    assert main(["cto", "--task", "hurdle", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and msg in err and "\n" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_task(tmp_path, capsys):
+    assert main(["cto", "--task", "backflip", "--out", str(tmp_path)]) == 2
+    assert "error: --task must be hurdle or jump_up" in capsys.readouterr().err
+
+
+def test_report_only_without_run(tmp_path, capsys):
+    assert main(["cto", "--task", "hurdle", "--report-only", "--out", str(tmp_path)]) == 2
+    assert "has no finished curricular and vanilla runs" in capsys.readouterr().err
+
+
+def test_resume_and_settings_mismatch(tiny_run, capsys):
+    # same settings: every stage comes from its checkpoint, same results
+    before = json.loads((tiny_run / "curricular" / "buffer.json").read_text())["npz_sha256"]
+    assert main(["cto", *TINY, "--out", str(tiny_run)]) == 0
+    out = capsys.readouterr().out
+    assert "stage 0 h 0.00: resumed from checkpoint" in out and "stage 1 h 0.10: resumed" in out
+    assert "vanilla: resumed from checkpoint" in out
+    assert json.loads((tiny_run / "curricular" / "buffer.json").read_text())["npz_sha256"] == before
+    # other settings: refused
+    argv = [*TINY, "--out", str(tiny_run)]
+    argv[argv.index("--popsize") + 1] = "6"
+    assert main(["cto", *argv]) == 2
+    err = capsys.readouterr().err
+    assert "holds a curricular run with other settings (popsize)" in err
+
+
+def test_killed_run_resumes_after_last_finished_stage(tiny_run, tmp_path, capsys):
+    """Stage 0 checkpointed, stage 1 not (killed): the rerun redoes stage 1 only, identically."""
+    import shutil
+
+    d = tmp_path / "run"
+    shutil.copytree(tiny_run, d)
+    (d / "curricular" / "stages" / "stage_01.npz").unlink()
+    for f in ("buffer.npz", "buffer.json", "manifest.json"):
+        (d / "curricular" / f).unlink()
+    shutil.rmtree(d / "vanilla")
+    assert main(["cto", *TINY, "--out", str(d)]) == 0
+    out = capsys.readouterr().out
+    assert "stage 0 h 0.00: resumed" in out and "stage 1 h 0.10: resumed" not in out
+    a = np.load(tiny_run / "curricular" / "buffer.npz")
+    b = np.load(d / "curricular" / "buffer.npz")
+    assert np.array_equal(a["params"], b["params"]) and np.array_equal(a["objective"], b["objective"])
+
+
+def test_workers_do_not_change_results(tmp_path):
+    from bench.cto.optimize import CTOConfig, run_curriculum
+
+    res = []
+    for w in (1, 2):
+        cfg = CTOConfig(task="jump_up", stages=2, max_height=0.2, iterations=2, popsize=4, workers=w)
+        res.append(run_curriculum(cfg, tmp_path / f"w{w}", log=lambda s: None))
+    for a, b in zip(*res):
+        assert np.array_equal(a.best_params, b.best_params) and a.best_objective == b.best_objective
+        assert [h["gen_best"] for h in a.history] == [h["gen_best"] for h in b.history]
+
+
+def test_measure_rate_numbers(tmp_path):
+    from bench.cto.measure import measure_rate
+    from bench.cto.optimize import CTOConfig
+
+    r = measure_rate(CTOConfig(task="hurdle", popsize=4, horizon_steps=20, workers=1), repeats=2)
+    assert r["raw_rollout_evals_per_s"] > 0 and r["bench_cto_evals_per_s"] > 0
+    assert r["physics_steps_per_eval"] == 300 and 0 < r["ratio"] < 2
