@@ -27,7 +27,10 @@ Determinism: CMA-ES seeded with ``seed + k`` at stage k (vanilla:
 ``seed + 1000``); rollouts are bit-identical for any number of threads, so a run
 is the same whatever ``workers`` is. Each finished stage is checkpointed
 (``stages/stage_KK.npz``, atomic); a rerun with the same settings resumes
-after the last finished stage.
+after the last finished stage. Within a stage the optimiser state is also pickled every 10
+generations (``stages/stage_KK.partial.pkl``, removed when the stage ends), so a killed
+vanilla run (one long stage) loses at most 10 generations; a resumed run gives the same
+result as an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -159,8 +162,16 @@ class Evaluator:
 
 def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, stage: int, seed: int,
               max_evaluations: int | None = None, early_stop: bool = True,
-              log: Callable[[str], None] = print, evals_before: int = 0, label: str = "") -> StageResult:
-    """CMA-ES at one height; returns the best solution seen (lowest objective)."""
+              log: Callable[[str], None] = print, evals_before: int = 0, label: str = "",
+              partial: Path | None = None, partial_every: int = 10) -> StageResult:
+    """CMA-ES at one height; returns the best solution seen (lowest objective).
+
+    With ``partial``, the optimiser state (CMA-ES object with its random state, best so far,
+    history) is pickled there atomically every ``partial_every`` generations, and a run that
+    finds the file continues from it: the result equals that of an uninterrupted run.
+    """
+    import pickle
+
     from cmaes import CMA
 
     t0 = time.time()
@@ -171,8 +182,18 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
     history = []
     it = 0
     evals = 0
+    start = 0
+    wall_before = 0.0
+    if partial is not None and Path(partial).exists():
+        with open(partial, "rb") as fh:
+            st = pickle.load(fh)
+        opt, best_f, best_x, best_s = st["opt"], st["best_f"], st["best_x"], st["best_s"]
+        opt._rng.set_state(st["rng"])  # cmaes does not pickle its RandomState
+        first_succ, history, evals, start, wall_before = (st["first_succ"], st["history"], st["evals"],
+                                                          st["next_it"], st["wall_s"])
+        log(f"{label}stage {stage}: resumed mid-stage at iteration {start} ({evals} evaluations done)")
     max_iters = cfg.iterations if max_evaluations is None else int(np.ceil(max_evaluations / cfg.popsize))
-    for it in range(max_iters):
+    for it in range(start, max_iters):
         xs = np.array([opt.ask() for _ in range(opt.population_size)])
         f, res = ev(xs)
         evals += len(xs)
@@ -193,13 +214,25 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
                 f"t {time.time() - t0:5.0f}s")
         if early_stop and first_succ is not None and it - first_succ >= cfg.extra_iterations:
             break
+        if partial is not None and (it + 1) % partial_every == 0:
+            from bench.io import atomic_path
+
+            blob = pickle.dumps({"opt": opt, "rng": opt._rng.get_state(), "best_f": best_f, "best_x": best_x, "best_s": best_s,
+                                 "first_succ": first_succ, "history": history, "evals": evals,
+                                 "next_it": it + 1, "wall_s": wall_before + time.time() - t0})
+            with atomic_path(partial) as tmp:
+                tmp.write_bytes(blob)
     return StageResult(stage, float(ev.task.height), best_x, best_f, best_s, first_succ, it + 1, evals,
-                       round(time.time() - t0, 2), float(opt._sigma), history)
+                       round(wall_before + time.time() - t0, 2), float(opt._sigma), history)
 
 
 # ------------------------------------------------------------------ checkpoints
 def _stage_path(out: Path, k: int) -> Path:
     return out / "stages" / f"stage_{k:02d}.npz"
+
+
+def _partial_path(out: Path, k: int) -> Path:
+    return out / "stages" / f"stage_{k:02d}.partial.pkl"
 
 
 def save_stage(out: Path, r: StageResult) -> None:
@@ -258,10 +291,12 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
         else:
             ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
             try:
-                r = run_stage(ev, mean, sigma, cfg, k, cfg.seed + k, log=log, evals_before=evals)
+                r = run_stage(ev, mean, sigma, cfg, k, cfg.seed + k, log=log, evals_before=evals,
+                              partial=_partial_path(out, k))
             finally:
                 ev.close()
             save_stage(out, r)
+            _partial_path(out, k).unlink(missing_ok=True)
             log(f"== stage {k} h {h:.2f} done: best {r.best_objective:.2f} success {r.is_success} "
                 f"iterations {r.iterations} evals {r.evaluations} wall {r.wall_s:.0f}s")
         results.append(r)
@@ -284,9 +319,11 @@ def run_vanilla(cfg: CTOConfig, out: Path, total_evaluations: int,
     ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
     try:
         r = run_stage(ev, np.zeros(cfg.par.dim), cfg.sigma0, cfg, 0, cfg.seed + 1000,
-                      max_evaluations=total_evaluations, early_stop=False, log=log, label="vanilla ")
+                      max_evaluations=total_evaluations, early_stop=False, log=log, label="vanilla ",
+                      partial=_partial_path(out, 0))
     finally:
         ev.close()
     save_stage(out, r)
+    _partial_path(out, 0).unlink(missing_ok=True)
     log(f"== vanilla h {h:.2f} done: best {r.best_objective:.2f} success {r.is_success} evals {r.evaluations}")
     return r

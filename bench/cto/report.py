@@ -87,11 +87,14 @@ def plot_curves(hist_cur, hist_van, task: str):
     for k, g in hist_cur.groupby("stage"):
         ax.plot(g.evaluations, g.best_so_far, color="C0", lw=1.5, label="curricular (stage being solved)" if k == 0 else None)
         ax.axvline(g.evaluations.iloc[-1], color="C0", lw=0.4, alpha=0.4)
-        ax.text(g.evaluations.iloc[0], ax.get_ylim()[1] if False else g.best_so_far.iloc[-1], f"{g.height.iloc[0]:.2f}",
+        ax.text(g.evaluations.iloc[0], g.best_so_far.iloc[-1], f"{g.height.iloc[0]:.2f}",
                 fontsize=7, color="C0", va="bottom")
     ax.plot(hist_van.evaluations, hist_van.best_so_far, color="C3", lw=1.5,
             label=f"vanilla (h = {hist_van.height.iloc[0]:.2f} m only)")
-    ax.axhline(-100, color="k", lw=0.5, ls=":")
+    for h, c in ((hist_cur, "C0"), (hist_van, "C3")):
+        first = h[h.best_success].groupby("stage").head(1)
+        ax.scatter(first.evaluations, first.best_so_far, color=c, marker="*", s=60, zorder=3)
+    ax.scatter([], [], color="k", marker="*", label="first success of a stage")
     ax.set_xlabel("CMA-ES evaluations (cumulative)")
     ax.set_ylabel("best objective so far (lower is better)")
     ax.set_title(f"{task}: objective over evaluations (numbers: stage height, m)")

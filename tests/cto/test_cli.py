@@ -85,3 +85,43 @@ def test_measure_rate_numbers(tmp_path):
     r = measure_rate(CTOConfig(task="hurdle", popsize=4, horizon_steps=20, workers=1), repeats=2)
     assert r["raw_rollout_evals_per_s"] > 0 and r["bench_cto_evals_per_s"] > 0
     assert r["physics_steps_per_eval"] == 300 and 0 < r["ratio"] < 2
+
+
+
+class _Killed(Exception):
+    pass
+
+
+class _DiesAfter:
+    """An evaluator that raises after ``n`` populations (a killed process)."""
+
+    def __init__(self, ev, n):
+        self.ev, self.n, self.task = ev, n, ev.task
+
+    def __call__(self, xs):
+        if self.n == 0:
+            raise _Killed
+        self.n -= 1
+        return self.ev(xs)
+
+
+def test_mid_stage_resume_equals_uninterrupted(tmp_path):
+    """Kill a stage after 3 generations (checkpoint every generation): the resumed stage
+    ends exactly where an uninterrupted one does."""
+    from bench.cto.optimize import CTOConfig, Evaluator, run_stage
+
+    cfg = CTOConfig(task="hurdle", stages=1, max_height=0.1, iterations=5, popsize=4, workers=1)
+    ev = Evaluator("hurdle", 0.1, 0.0, cfg.par, 1)
+    quiet = dict(log=lambda s: None, partial_every=1)
+    try:
+        full = run_stage(ev, np.zeros(cfg.par.dim), 0.4, cfg, 0, 7, **quiet)
+        p = tmp_path / "p.pkl"
+        with pytest.raises(_Killed):
+            run_stage(_DiesAfter(ev, 3), np.zeros(cfg.par.dim), 0.4, cfg, 0, 7, partial=p, **quiet)
+        assert p.exists()
+        resumed = run_stage(ev, np.zeros(cfg.par.dim), 0.4, cfg, 0, 7, partial=p, **quiet)
+    finally:
+        ev.close()
+    assert np.array_equal(full.best_params, resumed.best_params)
+    assert [h["gen_best"] for h in full.history] == [h["gen_best"] for h in resumed.history]
+    assert resumed.evaluations == full.evaluations == 20 and resumed.iterations == 5
