@@ -42,6 +42,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--report-only", action="store_true", help="only rebuild table, curves (and --strip) from <out>")
     p.add_argument("--strip", action="store_true",
                    help="render a picture strip of the hardest solved stage (needs MUJOCO_GL=egl or osmesa)")
+    p.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="RUN_DIR",
+                   help="write <reports>/seeds.{csv,md} (hardest-height results per seed) from finished run "
+                        "folders (any task), then exit")
     p.add_argument("--measure", action="store_true",
                    help="measure bench cto's evaluation rate vs raw mujoco.rollout on the same model, then exit")
     p.set_defaults(func=run)
@@ -67,6 +70,15 @@ def run(args) -> int:
                     knot_steps=args.knot_steps, seed=args.seed, workers=args.workers)
     cfg.validate()
     out = args.out or Path("results/cto") / cfg.task
+    if args.summarize:
+        from bench.cto.report import write_seeds_summary
+        from bench.errors import UserError
+
+        for d in args.summarize:
+            if not (d / "vanilla" / "manifest.json").exists():
+                raise UserError(f"{d} has no finished curricular and vanilla runs; pass folders written by `bench cto`")
+        print(write_seeds_summary(args.summarize, args.reports or Path("reports/cto")).read_text())
+        return 0
     if args.measure:
         from bench.cto.measure import measure_rate
         from bench.io import atomic_write_json

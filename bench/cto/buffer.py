@@ -19,8 +19,14 @@ with NaN after that.
   ``schema`` (1), ``kind`` ("cto-buffer"), ``task``, ``env_id``, ``env_kwargs`` (constructor
   kwargs, ``reset_noise_scale`` 0), ``reset_seed``, ``stages`` (one dict per stage: ``stage``,
   ``height``, ``x``, ``reset_options``, ``objective``, ``return``, ``is_success``, ``length``,
-  ``first_success_step``, ``min_up_z``), ``parametrisation``, ``objective`` (its formula),
+  ``first_success_step``, ``first_success_time_s``, ``min_up_z`` and ``min_up_z_until_success``
+  (lowest trunk up-vector z over the trajectory / until the first success; the env terminates
+  below 0.3), ``max_trunk_z``, ``terminated``), ``parametrisation``, ``objective`` (its formula),
   ``npz_sha256``.
+
+The optimiser does not penalise a termination *after* success (success is latched, as in the
+env), so many stored trajectories clear the block and then fall; ``first_success_step`` marks
+where the useful part ends: imitate ``[0, first_success_step]`` (plus a few steps).
 
 Replay: ``gym.make(env_id, **env_kwargs)``, ``env.reset(seed=reset_seed,
 options=stages[k]["reset_options"])``, then ``env.step(actions[k, t])`` for

@@ -188,7 +188,10 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
         with open(partial, "rb") as fh:
             st = pickle.load(fh)
         opt, best_f, best_x, best_s = st["opt"], st["best_f"], st["best_x"], st["best_s"]
-        opt._rng.set_state(st["rng"])  # cmaes does not pickle its RandomState
+        # cmaes pickles neither its RandomState nor C as is (it stores a symmetrised triangle):
+        # restore both exactly so the resumed run equals an uninterrupted one
+        opt._rng.set_state(st["rng"])
+        opt._C = st["C"]
         first_succ, history, evals, start, wall_before = (st["first_succ"], st["history"], st["evals"],
                                                           st["next_it"], st["wall_s"])
         log(f"{label}stage {stage}: resumed mid-stage at iteration {start} ({evals} evaluations done)")
@@ -217,7 +220,7 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
         if partial is not None and (it + 1) % partial_every == 0:
             from bench.io import atomic_path
 
-            blob = pickle.dumps({"opt": opt, "rng": opt._rng.get_state(), "best_f": best_f, "best_x": best_x, "best_s": best_s,
+            blob = pickle.dumps({"opt": opt, "rng": opt._rng.get_state(), "C": opt._C.copy(), "best_f": best_f, "best_x": best_x, "best_s": best_s,
                                  "first_succ": first_succ, "history": history, "evals": evals,
                                  "next_it": it + 1, "wall_s": wall_before + time.time() - t0})
             with atomic_path(partial) as tmp:

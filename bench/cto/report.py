@@ -215,3 +215,67 @@ def write_strip(out: Path, reports: Path | None = None, stage: int | None = None
             fig.savefig(tmp, dpi=100)
     plt.close(fig)
     return paths[0]
+
+
+def _first_success_evals(hist, stage: int) -> int | None:
+    h = hist[(hist.stage == stage) & (hist.gen_successes > 0)]
+    return int(h.evaluations.iloc[0]) if len(h) else None
+
+
+def seeds_summary(outs: list[Path]):
+    """One row per (task, seed) run folder: hardest-height success and evaluations to it."""
+    import pandas as pd
+
+    from bench.io import read_json
+
+    rows = []
+    for out in outs:
+        out = Path(out)
+        mc = read_json(out / "curricular" / "manifest.json")
+        mv = read_json(out / "vanilla" / "manifest.json")
+        hc = pd.read_csv(out / "curricular" / "history.csv")
+        hv = pd.read_csv(out / "vanilla" / "history.csv")
+        last = len(mc["stages"]) - 1
+        rows.append({"task": mc["task"], "seed": mc["seed"], "run": str(out), "evaluations": mc["evaluations"],
+                     "curricular_stages_solved": mc["stages_solved"], "stages": len(mc["stages"]),
+                     "curricular_highest_solved": mc["highest_height_solved"],
+                     "curricular_hardest_solved": mc["hardest_solved"],
+                     "curricular_hardest_objective": round(mc["stages"][-1]["best_objective"], 3),
+                     "curricular_evals_to_hardest_success": _first_success_evals(hc, last),
+                     "vanilla_hardest_solved": mv["hardest_solved"],
+                     "vanilla_hardest_objective": round(mv["stages"][0]["best_objective"], 3),
+                     "vanilla_evals_to_hardest_success": _first_success_evals(hv, 0),
+                     "curricular_wall_s": mc["wall_time_s"], "vanilla_wall_s": mv["wall_time_s"]})
+    return pd.DataFrame(rows).sort_values(["task", "seed"]).reset_index(drop=True)
+
+
+def seeds_markdown(df) -> str:
+    lines = ["# CTO: curricular vs vanilla CMA-ES over seeds (hardest height, same total evaluations)", "",
+             "Each row is one `bench cto` run (curricular run, then vanilla CMA-ES on the hardest height "
+             "alone from standing with the curricular run's total number of evaluations). "
+             "'evals to success' counts evaluations until the first population member that succeeds at the "
+             "hardest height (curricular: cumulative over all stages).", "",
+             "| task | seed | evaluations (each) | curricular stages solved | curricular hardest solved "
+             "| curricular evals to success | vanilla hardest solved | vanilla evals to success "
+             "| curricular / vanilla best objective |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    fmt = lambda v: "-" if v is None or (isinstance(v, float) and np.isnan(v)) else str(int(v))  # noqa: E731
+    for r in df.itertuples():
+        lines.append(f"| {r.task} | {r.seed} | {r.evaluations} | {r.curricular_stages_solved}/{r.stages} "
+                     f"| {'yes' if r.curricular_hardest_solved else 'no'} | {fmt(r.curricular_evals_to_hardest_success)} "
+                     f"| {'yes' if r.vanilla_hardest_solved else 'no'} | {fmt(r.vanilla_evals_to_hardest_success)} "
+                     f"| {r.curricular_hardest_objective:.1f} / {r.vanilla_hardest_objective:.1f} |")
+    lines.append("")
+    for task, g in df.groupby("task"):
+        lines.append(f"{task}: curricular solved the hardest height in {int(g.curricular_hardest_solved.sum())}/{len(g)} "
+                     f"seeds, vanilla in {int(g.vanilla_hardest_solved.sum())}/{len(g)}.")
+    return "\n".join(lines) + "\n"
+
+
+def write_seeds_summary(outs: list[Path], reports: Path) -> Path:
+    from bench.io import atomic_write_csv, atomic_write_text
+
+    df = seeds_summary(outs)
+    atomic_write_csv(Path(reports) / "seeds.csv", df)
+    atomic_write_text(Path(reports) / "seeds.md", seeds_markdown(df))
+    return Path(reports) / "seeds.md"

@@ -81,6 +81,7 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
                        "is_success": bool(res.is_success[0]), "length": L, "first_success_step": fs,
                        "first_success_time_s": None if fs < 0 else round((fs + 1) * base.dt, 3),
                        "min_up_z": float(np.min(upz)), "max_trunk_z": float(qpos[:, 2].max()),
+                       "min_up_z_until_success": float(np.min(upz[: fs + 1])) if fs >= 0 else None,
                        "terminated": bool(res.terminated[0].any())})
     env.close()
     man = {"task": cfg.task, "env_id": ENV_IDS[cfg.task], "env_kwargs": dict(ENV_KWARGS),
