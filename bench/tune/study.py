@@ -91,11 +91,26 @@ def open_study(url: str | None, name: str, settings: TuneSettings | None, space:
         study = optuna.create_study(study_name=name, storage=storage, direction="maximize",
                                     pruner=pruner, sampler=sampler, load_if_exists=True)
         if not study.user_attrs:
-            for key, value in study_attrs(settings, space).items():
-                study.set_user_attr(key, value)
+            _set_attrs(study, settings, space)
     if settings is not None:
+        if IDENTITY_KEYS[-1] not in study.user_attrs:
+            # another worker may have created the study a moment ago and be writing its attributes
+            for _ in range(20):
+                time.sleep(0.5)
+                if IDENTITY_KEYS[-1] in study.user_attrs:
+                    break
+            else:
+                if not study.get_trials(deepcopy=False) and create:
+                    _set_attrs(study, settings, space)
         check_identity(study, settings, url)
     return study
+
+
+def _set_attrs(study, settings: TuneSettings, space: Space) -> None:
+    attrs = study_attrs(settings, space)
+    for key in ("space", "objective", "suite_version", "seeds", "preset", "eval_freq", "eval_episodes",
+                *IDENTITY_KEYS):  # identity last: a study with them is complete
+        study.set_user_attr(key, attrs[key])
 
 
 def check_identity(study, settings: TuneSettings, url: str | None) -> None:
@@ -103,12 +118,12 @@ def check_identity(study, settings: TuneSettings, url: str | None) -> None:
             "seeds_per_trial": len(settings.seeds), "aggregate": settings.aggregate,
             "objective_window": settings.window}
     have = study.user_attrs
-    if not have:
+    if any(key not in have for key in IDENTITY_KEYS):
         raise UserError(f"study '{study.study_name}' in {describe(url)} was not made by bench tune "
                         f"(no algo/env attributes); choose another --study-name")
     flags = {"seeds_per_trial": "--seeds-per-trial", "objective_window": "--objective-window"}
     for key in IDENTITY_KEYS:
-        if key in have and have[key] != want[key]:
+        if have[key] != want[key]:
             raise UserError(f"study '{study.study_name}' exists for {key} {have[key]!r}, not {want[key]!r}; "
                             f"use {flags.get(key, '--' + key)} {have[key]} to continue it, or another "
                             f"--study-name")
@@ -209,10 +224,22 @@ def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
         p = ctx.Process(target=_worker_main, args=({**kwargs, "worker": w}, queue), name=f"tune-worker{w}")
         p.start()
         procs.append(p)
+    import queue as queue_mod
+
     total: dict[str, int] = {}
     errors = []
-    for _ in procs:
-        w, done, err = queue.get()
+    reported: set[int] = set()
+    while len(reported) < len(procs):
+        try:
+            w, done, err = queue.get(timeout=2.0)
+        except queue_mod.Empty:
+            for w, p in enumerate(procs):  # a worker killed hard never reports: do not wait for it
+                if w not in reported and not p.is_alive() and p.exitcode not in (0, None):
+                    reported.add(w)
+                    errors.append(f"worker {w} died (exit code {p.exitcode}); rerun the command to continue "
+                                  f"the study (its trial is retried)")
+            continue
+        reported.add(w)
         if err:
             errors.append(f"worker {w}: {err}")
         for k, v in (done or {}).items():

@@ -142,3 +142,15 @@ def test_study_for_another_algo_or_env(tmp_path, capsys):
     args = tune_args(tmp_path, "a2c", 1, 300, "--study-name", "mine", eval_freq=100)
     assert main(args) == 2
     assert "exists for timesteps 200, not 300" in _err(capsys)
+
+
+def test_study_not_made_by_bench_tune(tmp_path, capsys):
+    from bench.tune.storage import open_storage
+
+    study = optuna_study = __import__("optuna").create_study(study_name="plain",
+                                                             storage=open_storage(str(tmp_path / "s.journal")))
+    optuna_study.optimize(lambda t: t.suggest_float("x", 0, 1), n_trials=1)
+    assert main(tune_args(tmp_path, "ppo", 2, 200, "--study-name", "plain")) == 2
+    assert _err(capsys) == (f"error: study 'plain' in {tmp_path / 's.journal'} was not made by bench tune "
+                            f"(no algo/env attributes); choose another --study-name")
+    assert len(study.trials) == 1

@@ -41,10 +41,11 @@ def _check_exactly(study, n):
 def test_two_worker_processes_share_one_study(tmp_path, request, backend):
     url = request.getfixturevalue("pg_url") if backend == "postgres" else str(tmp_path / "s.journal")
     name = unique_name(request)
-    n = 6
-    # two separate commands, as on two machines; trials of ~1-2 s so both get some
-    args = [tune_args(tmp_path, "ppo", n, 1200, "--study-name", name, "--seed", str(seed), "--pruner", "none",
-                      storage=url, eval_freq=400) for seed in (0, 1)]
+    n = 4
+    # two separate commands, as on two machines; trials of a few seconds, so that the second
+    # command's start-up (imports) cannot let the first one take every trial
+    args = [tune_args(tmp_path, "ppo", n, 3000, "--study-name", name, "--seed", str(seed), "--pruner", "none",
+                      storage=url, eval_freq=1000) for seed in (0, 1)]
     procs = [_popen(a) for a in args]
     outs = [p.communicate(timeout=300)[0] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
