@@ -45,6 +45,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="RUN_DIR",
                    help="write <reports>/seeds.{csv,md} (hardest-height results per seed) from finished run "
                         "folders (any task), then exit")
+    p.add_argument("--replay", type=Path, default=None, metavar="BUFFER",
+                   help="validate a buffer (folder or buffer.npz) of --task, replay every stage through "
+                        "env.step and compare with the stored states and success, then exit (1 on mismatch)")
     p.add_argument("--measure", action="store_true",
                    help="measure bench cto's evaluation rate vs raw mujoco.rollout on the same model, then exit")
     p.set_defaults(func=run)
@@ -79,6 +82,8 @@ def run(args) -> int:
                 raise UserError(f"{d} has no finished curricular and vanilla runs; pass folders written by `bench cto`")
         print(write_seeds_summary(args.summarize, args.reports or Path("reports/cto")).read_text())
         return 0
+    if args.replay:
+        return _replay(args.replay, cfg.task)
     if args.measure:
         from bench.cto.measure import measure_rate
         from bench.io import atomic_write_json
@@ -98,9 +103,27 @@ def run(args) -> int:
 
         if not (out / "vanilla" / "manifest.json").exists() or not (out / "curricular" / "manifest.json").exists():
             raise UserError(f"{out} has no finished curricular and vanilla runs; run `bench cto --task {cfg.task}` first")
-        write_comparison(out, args.reports)
+        write_comparison(out, args.reports, task=cfg.task)
     if args.strip:
         from bench.cto.report import write_strip
 
-        print(f"strip: {write_strip(out, args.reports)}")
+        print(f"strip: {write_strip(out, args.reports, task=cfg.task)}")
     return 0
+
+
+def _replay(path: Path, task: str) -> int:
+    from bench.cto.buffer import load_buffer
+
+    buf = load_buffer(path, task=task)
+    env = buf.make_env()
+    ok = True
+    print(f"{buf.task} buffer {path}: {len(buf)} stages")
+    for k in range(len(buf)):
+        rep = buf.replay(k, env=env)
+        st = buf.manifest["stages"][k]
+        good = rep["states_match"] and rep["is_success"] == bool(st["is_success"])
+        ok &= good
+        print(f"stage {k} h {st['height']:.2f}: stored success {st['is_success']}, replayed success "
+              f"{rep['is_success']}, states identical {rep['states_match']}{'' if good else '  MISMATCH'}")
+    env.close()
+    return 0 if ok else 1

@@ -12,7 +12,7 @@ from typing import Callable
 import numpy as np
 
 
-def comparison_table(out: Path):
+def comparison_table(out: Path, task: str | None = None):
     """One row per curriculum height: the curricular best at that height, and the vanilla
     run's final best (optimised for the hardest height only) evaluated at that height."""
     import pandas as pd
@@ -20,7 +20,7 @@ def comparison_table(out: Path):
     from bench.cto.buffer import load_buffer
     from bench.cto.optimize import Evaluator
 
-    cur = load_buffer(Path(out) / "curricular")
+    cur = load_buffer(Path(out) / "curricular", task=task)
     van = load_buffer(Path(out) / "vanilla", task=cur.task)
     par_p = van.arrays["params"][0]
     from bench.cto.trajectory import Parametrisation
@@ -126,7 +126,8 @@ def plot_curves(hist_cur, hist_van, task: str):
     return fig
 
 
-def write_comparison(out: Path, reports: Path | None = None, log: Callable[[str], None] = print):
+def write_comparison(out: Path, reports: Path | None = None, log: Callable[[str], None] = print,
+                     task: str | None = None):
     import pandas as pd
 
     from bench.io import atomic_path, atomic_write_csv, atomic_write_text, read_json
@@ -134,7 +135,7 @@ def write_comparison(out: Path, reports: Path | None = None, log: Callable[[str]
     out = Path(out)
     mc = read_json(out / "curricular" / "manifest.json")
     mv = read_json(out / "vanilla" / "manifest.json")
-    df = comparison_table(out)
+    df = comparison_table(out, task)
     md = table_markdown(df, mc["task"], mc, mv)
     fig = plot_curves(pd.read_csv(out / "curricular" / "history.csv"), pd.read_csv(out / "vanilla" / "history.csv"),
                       mc["task"])
@@ -194,7 +195,7 @@ def plot_strip(frames, title: str, dt: float = 0.03):
     return fig
 
 
-def write_strip(out: Path, reports: Path | None = None, stage: int | None = None) -> Path:
+def write_strip(out: Path, reports: Path | None = None, stage: int | None = None, task: str | None = None) -> Path:
     """Picture strip of the hardest solved stage of ``<out>/curricular`` (or ``stage``)."""
     import matplotlib.pyplot as plt
 
@@ -202,7 +203,7 @@ def write_strip(out: Path, reports: Path | None = None, stage: int | None = None
     from bench.io import atomic_path
 
     out = Path(out)
-    buf = load_buffer(out / "curricular")
+    buf = load_buffer(out / "curricular", task=task)
     if stage is None:
         ok = np.flatnonzero(buf.arrays["is_success"])
         stage = int(ok[-1]) if ok.size else len(buf) - 1

@@ -125,3 +125,33 @@ def test_mid_stage_resume_equals_uninterrupted(tmp_path):
     assert np.array_equal(full.best_params, resumed.best_params)
     assert [h["gen_best"] for h in full.history] == [h["gen_best"] for h in resumed.history]
     assert resumed.evaluations == full.evaluations == 20 and resumed.iterations == 5
+
+
+def test_replay_command(tiny_run, capsys):
+    assert main(["cto", "--task", "hurdle", "--replay", str(tiny_run / "curricular")]) == 0
+    out = capsys.readouterr().out
+    assert "hurdle buffer" in out and out.count("states identical True") == 2 and "MISMATCH" not in out
+
+
+@pytest.mark.parametrize("case, msg", [
+    ("missing", "does not exist"),
+    ("other-task", "is for task 'hurdle', not 'jump_up'"),
+    ("corrupt", "is corrupt (checksum differs"),
+])
+def test_bad_buffer_on_the_command_line(case, msg, tiny_run, tmp_path, capsys):
+    import shutil
+
+    d = tmp_path / "run"
+    shutil.copytree(tiny_run, d)
+    task = "hurdle"
+    if case == "missing":
+        (d / "curricular" / "buffer.npz").unlink()
+    elif case == "other-task":
+        task = "jump_up"
+    else:
+        p = d / "curricular" / "buffer.npz"
+        p.write_bytes(p.read_bytes()[:-100])
+    for argv in (["--replay", str(d / "curricular")], ["--report-only", "--out", str(d)]):
+        assert main(["cto", "--task", task, *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("error: CTO buffer") and msg in err and "\n" not in err
