@@ -155,3 +155,15 @@ def test_bad_buffer_on_the_command_line(case, msg, tiny_run, tmp_path, capsys):
         assert main(["cto", "--task", task, *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith("error: CTO buffer") and msg in err and "\n" not in err
+
+
+def test_summarize(tiny_run, tmp_path, capsys):
+    import pandas as pd
+
+    assert main(["cto", "--task", "hurdle", "--summarize", str(tiny_run), "--reports", str(tmp_path)]) == 0
+    df = pd.read_csv(tmp_path / "seeds.csv")
+    assert list(df.task) == ["hurdle"] and list(df.seed) == [0] and list(df.evaluations) == [16]
+    assert {"curricular_hardest_solved", "vanilla_hardest_solved", "vanilla_evals_to_hardest_success"} <= set(df)
+    assert "| hurdle | 0 | 16 |" in (tmp_path / "seeds.md").read_text()
+    assert main(["cto", "--task", "hurdle", "--summarize", str(tmp_path / "none")]) == 2
+    assert "has no finished curricular and vanilla runs" in capsys.readouterr().err
