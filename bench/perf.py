@@ -5,7 +5,8 @@
    SB3 script (``Algo("MlpPolicy", DummyVecEnv([Monitor(gym.make(env))])).learn(T)``),
    each in a fresh subprocess with one torch thread, alternating bare/bench so
    that drifts in machine load hit both.  Timing covers env and model creation,
-   learning and saving (the bare script saves its model too).
+   learning and saving (the bare script saves its model too); library imports
+   happen before the clock starts in both.
 2. **Scaling**: seeds per hour with 1 worker vs W workers (``bench train --seeds``).
 """
 
@@ -43,10 +44,13 @@ import json, sys, time
 from pathlib import Path
 import torch
 torch.set_num_threads(1)
-import stable_baselines3, sb3_contrib, gymnasium
+import gymnasium, pandas
+import stable_baselines3.common.evaluation, stable_baselines3.common.monitor, stable_baselines3.common.vec_env
 from bench.config import RunSpec
+from bench.registry import get_algo
 from bench.train import train
 algo, env_id, steps, seed, out = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
+get_algo(algo).load_class()  # imported before the clock starts, as the bare script imports its classes
 t0 = time.perf_counter()
 r = train(RunSpec(env=env_id, algo=algo, seed=seed, timesteps=steps, preset="sb3", out=Path(out),
                   eval_freq=0, progress=False, torch_threads=1))
