@@ -93,14 +93,14 @@ def open_study(url: str | None, name: str, settings: TuneSettings | None, space:
         if not study.user_attrs:
             _set_attrs(study, settings, space)
     if settings is not None:
-        if IDENTITY_KEYS[-1] not in study.user_attrs:
+        if IDENTITY_KEYS[-1] not in study.user_attrs and not study.get_trials(deepcopy=False):
             # another worker may have created the study a moment ago and be writing its attributes
             for _ in range(20):
                 time.sleep(0.5)
                 if IDENTITY_KEYS[-1] in study.user_attrs:
                     break
             else:
-                if not study.get_trials(deepcopy=False) and create:
+                if create:  # an empty study without attributes: adopt it
                     _set_attrs(study, settings, space)
         check_identity(study, settings, url)
     return study

@@ -109,3 +109,17 @@ def test_sigkill_mid_trial_is_failed_and_retried(tmp_path, request, backend):
     for number, value in completed_before.items():  # no finished trial lost
         assert study.trials[number].state.name == "COMPLETE" and study.trials[number].value == value
     assert len(finished) == n
+
+
+@pytest.mark.parametrize("ci, outcome, message", [
+    ("true", "1 failed", "CI=true but PostgreSQL at BENCH_TEST_PG_URL is not reachable"),
+    ("", "1 skipped", "PostgreSQL at BENCH_TEST_PG_URL is not reachable"),
+])
+def test_no_server_fails_in_ci_and_skips_elsewhere(tmp_path, ci, outcome, message):
+    env = {**os.environ, "CI": ci, "BENCH_TEST_PG_URL": "postgresql://nobody@127.0.0.1:1/none",
+           "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([__import__("sys").executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider",
+                           str(REPO / "tests/tune/test_distributed.py"), "-k",
+                           "share_one_study and postgres", "--basetemp", str(tmp_path / "t")],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    assert outcome in proc.stdout and message in proc.stdout, proc.stdout[-2000:]
