@@ -1,0 +1,10 @@
+"""Optuna studies driving :func:`bench.train.train` (``bench tune``).
+
+space.py      search spaces as YAML data (studies/<algo>.yaml, --space overrides)
+storage.py    journal file (default) or RDB URL; dead-worker handling
+objective.py  the trial objective: seeds in lockstep, reporting, pruning, divergence
+study.py      create/load/check studies, the worker loop, --workers processes
+report.py     trials table, best.yaml, figures, seed 001's Tables 1 and 2
+final.py      retrain the best configuration and run its test episodes
+speed.py      throughput measurement (python -m bench.tune.speed)
+"""
