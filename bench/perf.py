@@ -3,8 +3,8 @@
 1. **Overhead**: ``bench train`` (preset ``sb3`` = plain class defaults, periodic
    evaluation off, checkpoints and manifest on, as a user runs it) against a bare
    SB3 script (``Algo("MlpPolicy", DummyVecEnv([Monitor(gym.make(env))])).learn(T)``),
-   each in a fresh subprocess with one torch thread, alternating bare/bench so
-   that drifts in machine load hit both.  Timing covers env and model creation,
+   each in a fresh subprocess with one torch thread, in ABBA order so that
+   drifts in machine load and order effects hit both.  Timing covers env and model creation,
    learning and saving (the bare script saves its model too); library imports
    happen before the clock starts in both.
 2. **Scaling**: seeds per hour with 1 worker vs W workers (``bench train --seeds``).
@@ -72,13 +72,17 @@ def _run(script: str, algo: str, env: str, steps: int, seed: int) -> dict:
 
 
 def overhead(algo: str, env: str, steps: int, repeats: int = 2) -> dict:
-    """Steps per second of bench train vs bare SB3, alternating, ``repeats`` each."""
+    """Steps per second of bench train vs bare SB3, ``repeats`` runs each.
+
+    Runs go in ABBA order (bare, bench, bench, bare, ...) so that neither side is
+    always first; the ratio is the ratio of the mean rates.
+    """
     bare, ours = [], []
     for i in range(repeats):
-        b = _run(BARE_SCRIPT, algo, env, steps, i)
-        o = _run(BENCH_SCRIPT, algo, env, steps, i)
-        bare.append(b["steps"] / b["elapsed"])
-        ours.append(o["steps"] / o["elapsed"])
+        order = ("bare", "bench") if i % 2 == 0 else ("bench", "bare")
+        for which in order:
+            r = _run(BARE_SCRIPT if which == "bare" else BENCH_SCRIPT, algo, env, steps, i)
+            (bare if which == "bare" else ours).append(r["steps"] / r["elapsed"])
     bare_sps, bench_sps = sum(bare) / len(bare), sum(ours) / len(ours)
     return {"algo": algo, "env": env, "steps": steps, "repeats": repeats, "bare_sps": round(bare_sps, 1),
             "bench_sps": round(bench_sps, 1), "ratio": round(bench_sps / bare_sps, 3),
