@@ -51,15 +51,10 @@ class LoadedRun:
     run_dir: Path
     manifest: dict[str, Any]
     model: Any
-    obs_rms: Any = None  # VecNormalize statistics, if the run normalised observations
-    clip_obs: float = 10.0
-    epsilon: float = 1e-8
+    vecnormalize: Any = None  # the run's VecNormalize statistics (unpickled, no venv), if any
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self.obs_rms is None:
-            return obs
-        return np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
-                       -self.clip_obs, self.clip_obs).astype(np.float32)
+        return obs if self.vecnormalize is None else self.vecnormalize.normalize_obs(obs)
 
 
 def load_run(run_dir: Path) -> LoadedRun:
@@ -95,9 +90,7 @@ def load_run(run_dir: Path) -> LoadedRun:
         if not vn.is_file():
             raise ValueError("the run normalised observations but vecnormalize.pkl is missing")
         with open(vn, "rb") as fh:
-            stats = pickle.load(fh)
-        loaded.obs_rms = stats.obs_rms if stats.norm_obs else None
-        loaded.clip_obs, loaded.epsilon = stats.clip_obs, stats.epsilon
+            loaded.vecnormalize = pickle.load(fh)
     return loaded
 
 

@@ -87,17 +87,22 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, hp: dict[str, Any]) -> dict[s
         elif spec.resume:
             raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use --force to start it again")
         else:
-            status = ""
-            if manifest_path.is_file():
-                try:
-                    m = read_json(manifest_path)
-                    status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
-                except (OSError, ValueError):
-                    status = " (unreadable manifest)"
-            raise UserError(f"run folder '{run_dir}' already exists{status}; pass --resume to continue "
-                            f"or extend it, or --force to overwrite it")
+            raise _exists_error(run_dir)
     ensure_writable_dir(run_dir)
     return None
+
+
+def _exists_error(run_dir: Path) -> UserError:
+    """The one message for a run folder that exists without --resume/--force."""
+    status = ""
+    if (run_dir / MANIFEST).is_file():
+        try:
+            m = read_json(run_dir / MANIFEST)
+            status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
+        except (OSError, ValueError):
+            status = " (unreadable manifest)"
+    return UserError(f"run folder '{run_dir}' already exists{status}; pass --resume to continue "
+                     f"or extend it, or --force to overwrite it")
 
 
 def _check_resumable(old: dict[str, Any], spec: RunSpec, hp: dict[str, Any], run_dir: Path) -> None:
@@ -336,12 +341,12 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     def write_manifest(status: str, steps: int, **extra: Any) -> None:
         elapsed = time.perf_counter() - wall0
         manifest.update(status=status, steps_done=steps, **extra)
-        manifest["wall_time_s"] = round(float(manifest.get("_wall_base", manifest["wall_time_s"])) + elapsed, 3)
+        manifest["wall_time_s"] = round(wall_base + elapsed, 3)
         done = steps - start_steps
         manifest["steps_per_s"] = round(done / elapsed, 2) if elapsed > 0 and done > 0 else None
-        atomic_write_json(run_dir / MANIFEST, {k: v for k, v in manifest.items() if not k.startswith("_")})
+        atomic_write_json(run_dir / MANIFEST, manifest)
 
-    manifest["_wall_base"] = manifest["wall_time_s"]
+    wall_base = float(manifest["wall_time_s"])
 
     def checkpoint() -> None:
         steps = int(model.num_timesteps)
@@ -391,9 +396,8 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     manifest["sessions"] = [*manifest["sessions"], session]
     write_manifest("stopped" if callback.stopped else "complete", int(model.num_timesteps),
                    finished=now_iso(), eval_time_s=round(callback.eval_time, 3))
-    final = {k: v for k, v in manifest.items() if not k.startswith("_")}
     evals = pd.DataFrame(rows, columns=EVAL_COLUMNS)
-    return TrainResult(run_dir, final, evals, stopped=callback.stopped)
+    return TrainResult(run_dir, dict(manifest), evals, stopped=callback.stopped)
 
 
 # ----------------------------------------------------------------------- many seeds
@@ -454,8 +458,7 @@ def train_specs(specs: list[RunSpec], workers: int) -> list[tuple[int, str, dict
         _check_spec(s)
         rd = run_dir_for(s)
         if rd.exists() and any(rd.iterdir()) and not (s.resume or s.force):
-            raise UserError(f"run folder '{rd}' already exists; pass --resume to continue or extend it, "
-                            f"or --force to overwrite it")
+            raise _exists_error(rd)
     results = []
 
     def report(seed, rd, manifest, err, spec):

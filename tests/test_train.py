@@ -44,7 +44,7 @@ def test_run_folder_contents(tmp_path):
     assert mon["l"].sum() == 500 and len(mon) == 25  # 25 finished 20-step episodes in 512 steps
     model = PPO.load(rd / "model.zip", device="cpu")  # plain SB3 loads it
     assert model.num_timesteps == 512
-    # evaluation is seeded apart from training and the same at every evaluation
+    # the step-0 evaluation produced real (finite) returns
     ev0 = ev[ev["timesteps"] == 0]["return"].to_numpy()
     assert np.isfinite(ev0).all()
 

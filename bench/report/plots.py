@@ -77,13 +77,19 @@ def plot_learning_curve(curves, ax=None, colors=None, title=None):
     return fig
 
 
+def _env_panels(df, plot_one, ncols: int, fig, colors):
+    """One panel per environment, drawn by ``plot_one(df_env, ax=, colors=, title=)``."""
+    envs = sorted(df["env"].unique())
+    fig, axes = _grid(max(1, len(envs)), ncols, fig=fig)
+    colors = colors or algo_colors(df["algo"])
+    for ax, env in zip(axes, envs):
+        plot_one(df[df["env"] == env], ax=ax, colors=colors, title=env)
+    return fig
+
+
 def plot_learning_curves(curves, ncols: int = 3, fig=None, colors=None):
     """All environments, one panel each (seed 002's Figure 3), shared algorithm colours."""
-    envs = sorted(curves["env"].unique())
-    fig, axes = _grid(max(1, len(envs)), ncols, fig=fig)
-    colors = colors or algo_colors(curves["algo"])
-    for ax, env in zip(axes, envs):
-        plot_learning_curve(curves[curves["env"] == env], ax=ax, colors=colors, title=env)
+    fig = _env_panels(curves, plot_learning_curve, ncols, fig, colors)
     if len(curves):
         stat = str(curves["stat"].iloc[0]).upper()
         fig.suptitle(f"Learning curves ({stat} over seeds, 95% band)", fontsize="medium")
@@ -173,11 +179,7 @@ def plot_success_by_parameter(success, ax=None, colors=None, title=None):
 
 def plot_success_by_parameters(success, ncols: int = 3, fig=None, colors=None):
     """Every environment that has the parameter, one panel each, shared colours."""
-    envs = sorted(success["env"].unique())
-    fig, axes = _grid(max(1, len(envs)), ncols, fig=fig)
-    colors = colors or algo_colors(success["algo"])
-    for ax, env in zip(axes, envs):
-        plot_success_by_parameter(success[success["env"] == env], ax=ax, colors=colors, title=env)
+    fig = _env_panels(success, plot_success_by_parameter, ncols, fig, colors)
     if len(success):
         fig.suptitle(f"Success by {success['param'].iloc[0]} (95% Wilson)", fontsize="medium")
     return fig

@@ -37,30 +37,13 @@ from cmaes import CMA  # noqa: E402
 import envs  # noqa: E402,F401
 from envs.laikago import OpenLoopRollout, Task  # noqa: E402
 
-CHANNELS = 4  # front hip, front knee, rear hip, rear knee
+from bench.cto.trajectory import CHANNELS, Parametrisation, objective  # noqa: E402
+from bench.cto.trajectory import knots_to_actions as _knots_to_actions  # noqa: E402
 
 
 def knots_to_actions(params: np.ndarray, n_steps: int, knot_every: int) -> np.ndarray:
-    """(..., K*4) knot parameters -> (..., n_steps, 12) actions in [-1, 1]."""
-    p = np.asarray(params)
-    K = p.shape[-1] // CHANNELS
-    kn = p.reshape(p.shape[:-1] + (K, CHANNELS))
-    t = np.arange(n_steps) / knot_every
-    i0 = np.clip(np.floor(t).astype(int), 0, K - 1)
-    i1 = np.clip(i0 + 1, 0, K - 1)
-    w = (t - np.floor(t))[:, None]
-    ch = kn[..., i0, :] * (1 - w) + kn[..., i1, :] * w  # (..., n_steps, 4)
-    a = np.zeros(p.shape[:-1] + (n_steps, 12))
-    for leg in range(4):  # FR, FL, RR, RL
-        front = leg < 2
-        a[..., 3 * leg + 1] = ch[..., 0 if front else 2]
-        a[..., 3 * leg + 2] = ch[..., 1 if front else 3]
-    return np.clip(a, -1.0, 1.0)
-
-
-def objective(res) -> np.ndarray:
-    term = res.terminated.any(1) & ~res.is_success
-    return -(res.returns + 100.0 * res.is_success - 30.0 * term)
+    """(..., K*4) knot parameters -> (..., n_steps, 12) actions: bench.cto's parametrisation."""
+    return _knots_to_actions(params, Parametrisation(horizon_steps=n_steps, knot_steps=knot_every))
 
 
 def main() -> None:
