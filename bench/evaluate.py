@@ -268,21 +268,21 @@ def write_tables(df, out: Path, skipped: list[tuple[str, str]], sweep_param: str
     files = [out / "episodes.csv"]
     atomic_write_csv(files[0], df)
     if len(df):
-        base = df  # with a sweep, Table 2 and the aggregate pool every swept value
-        for env in sorted(base["env"].unique()):
-            table = test_reward_table(base, env)
-            n_seeds = base[base["env"] == env].groupby("algo")["seed"].nunique()
+        # with a sweep, Table 2 and the aggregate pool every swept value
+        for env in sorted(df["env"].unique()):
+            table = test_reward_table(df, env)
+            n_seeds = df[df["env"] == env].groupby("algo")["seed"].nunique()
             seeds_note = ", ".join(f"{a}: {n}" for a, n in n_seeds.items())
             caption = (f"Test rewards on {env} (deterministic policy, test seeds {TEST_SEED_BASE}+i; "
                        f"value = mean over seeds of test i; seeds per algorithm: {seeds_note})")
             safe = env.replace("/", "_").replace(":", "_")
             files += _write_formats(table, out, f"test_rewards_{safe}", True, caption)
-        agg = aggregate_table(base)
+        agg = aggregate_table(df)
         files += _write_formats(agg, out, "aggregate", False,
                                 "Test return per env and algorithm: mean and std over all test episodes, "
                                 "seed_std = std of the per-seed means")
         if sweep_param:
-            files += _write_formats(success_table(base, sweep_param), out, f"success_by_{sweep_param}", False,
+            files += _write_formats(success_table(df, sweep_param), out, f"success_by_{sweep_param}", False,
                                     f"Success rate by {sweep_param}", latex=False)
     skipped_df = pd.DataFrame(skipped, columns=["run_dir", "reason"])
     files += _write_formats(skipped_df, out, "skipped", False, "Runs that were not evaluated, with the reason",
