@@ -35,16 +35,17 @@ from bench import __version__
 from bench.callbacks import EVAL_COLUMNS, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
 from bench.config import RunSpec, model_kwargs, resolve_hyperparams
 from bench.errors import BenchWarning, UserError
-from bench.io import atomic_path, atomic_write_json, atomic_write_text, ensure_writable_dir, read_json
+from bench.io import atomic_path, atomic_write_json, ensure_writable_dir, read_json
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
+from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
+from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 
 __all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget",
-           "save_replay_buffer", "load_replay_buffer", "parse_seeds", "train_many", "train_specs"]
+           "parse_seeds", "train_many", "train_specs"]
 
 EVAL_SEED_OFFSET = 10_000
 MANIFEST = "manifest.json"
-REPLAY_BUFFER = "replay_buffer.npz"
 DEFAULT_CHECKPOINT_FREQ = 50_000  # steps between checkpoints when evaluation is off
 
 
@@ -170,110 +171,6 @@ def _jsonish(v: Any) -> Any:
     import json
 
     return json.loads(json.dumps(v, default=str))
-
-
-# ------------------------------------------------------------------------------- envs
-def make_train_env(env: EnvEntry, algo: AlgoEntry, hp: dict[str, Any], run_dir: Path, resume: bool):
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    def factory(i: int):
-        def _make():
-            return Monitor(algo.wrap_env(env.make(), hp, env, training=True), filename=str(run_dir / _monitor_name(i)),
-                           override_existing=not resume, info_keywords=env.info_keywords)
-
-        return _make
-
-    return DummyVecEnv([factory(i) for i in range(hp["n_envs"])])
-
-
-def _monitor_name(i: int) -> str:
-    return "monitor.csv" if i == 0 else f"env{i}.monitor.csv"
-
-
-def trim_monitors(run_dir: Path, n_envs: int, steps: int) -> None:
-    """Cut each training env's monitor file back to the episodes finished by ``steps``
-    (total over the ``n_envs`` envs, which step together), so a resumed run does not
-    count the episodes after its checkpoint twice.  Written by hand: SB3's Monitor only
-    overwrites or appends."""
-    per_env = steps // n_envs
-    for i in range(n_envs):
-        path = run_dir / _monitor_name(i)
-        if not path.is_file():
-            continue
-        lines = path.read_text().splitlines(keepends=True)
-        if len(lines) < 2:
-            continue
-        kept, total = lines[:2], 0  # the JSON comment line and the CSV header
-        for line in lines[2:]:
-            total += int(float(line.split(",")[1]))
-            if total > per_env:
-                break
-            kept.append(line)
-        atomic_write_text(path, "".join(kept))
-
-
-def make_eval_env(env: EnvEntry, algo: AlgoEntry, hp: dict[str, Any]):
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    return DummyVecEnv([lambda: Monitor(algo.wrap_env(env.make(), hp, env, training=False))])
-
-
-def wrap_normalize(venv, hp: dict[str, Any], path: Path | None, training: bool):
-    """VecNormalize when the hyperparameters ask for it (loaded from ``path`` if given)."""
-    if not hp.get("normalize"):
-        return venv
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    if path is not None and path.is_file():
-        wrapped = VecNormalize.load(str(path), venv)
-    else:
-        wrapped = VecNormalize(venv, norm_obs=True, norm_reward=bool(hp.get("norm_reward", True)),
-                               gamma=float(hp.get("gamma", 0.99)))
-    wrapped.training = training
-    if not training:
-        wrapped.norm_reward = False
-    return wrapped
-
-
-# ----------------------------------------------------------------------- replay buffer
-def _buffer_arrays(buffer) -> dict[str, np.ndarray]:
-    """The buffer's per-transition arrays (first axis = buffer_size), flattened for dict spaces."""
-    out = {}
-    for name, value in vars(buffer).items():
-        if isinstance(value, np.ndarray) and value.ndim and value.shape[0] == buffer.buffer_size:
-            out[name] = value
-        elif isinstance(value, dict):
-            for k, v in value.items():
-                if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == buffer.buffer_size:
-                    out[f"{name}/{k}"] = v
-    return out
-
-
-def save_replay_buffer(buffer, path: Path) -> None:
-    """Save only the filled part of an SB3 replay buffer (``pos`` rows, or all when
-    full) as an uncompressed ``.npz``.  SB3's ``save_replay_buffer`` pickles the
-    whole pre-allocated buffer (200 MB for 1M Hopper transitions however few it
-    holds); no library call saves a prefix, hence this hand-written pair."""
-    n = buffer.buffer_size if buffer.full else buffer.pos
-    arrays = {name: a[:n] for name, a in _buffer_arrays(buffer).items()}
-    with atomic_path(path, suffix=".npz") as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, __pos=np.int64(buffer.pos), __full=np.bool_(buffer.full), **arrays)
-
-
-def load_replay_buffer(buffer, path: Path) -> None:
-    """Fill ``buffer`` (already allocated by the model) from :func:`save_replay_buffer`'s file."""
-    targets = _buffer_arrays(buffer)
-    with np.load(path) as data:
-        for name in data.files:
-            if name.startswith("__"):
-                continue
-            stored = data[name]
-            targets[name][: len(stored)] = stored
-        buffer.pos = int(data["__pos"])
-        buffer.full = bool(data["__full"])
 
 
 # ------------------------------------------------------------------------------ train

@@ -257,7 +257,7 @@ def test_killed_run_keeps_session_and_resumes_without_repeating_monitor_steps(tm
 def test_off_policy_checkpoint_stores_filled_buffer_and_resumes_it(tmp_path):
     from stable_baselines3 import SAC
 
-    from bench.train import REPLAY_BUFFER, load_replay_buffer
+    from bench.replay import REPLAY_BUFFER, load_replay_buffer
 
     over = {"learning_starts": 50, "batch_size": 16, "buffer_size": 200_000, "net_arch": [8]}
     spec = dict(env="Pendulum-v1", algo="sac", timesteps=150, overrides=over, eval_freq=0)

@@ -102,12 +102,25 @@ def _ray_cell_workers():
             if cmdline(int(p.name)).startswith("ray::cell_task")]
 
 
+def _ray_worker_training():
+    """A Ray worker in the middle of training a cell: it holds the cell's monitor.csv open (in its
+    scratch folder; SB3's Monitor keeps the file open while it trains). No fixed sleep: a cell that
+    finished before the kill would leave no retry to test."""
+    for pid in _ray_cell_workers():
+        try:
+            targets = [os.readlink(f"/proc/{pid}/fd/{fd}") for fd in os.listdir(f"/proc/{pid}/fd")]
+        except OSError:  # the process ended meanwhile
+            continue
+        if any(t.endswith("monitor.csv") for t in targets):
+            return pid
+    return None
+
+
 def test_sigkill_of_the_ray_worker_is_retried(head, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen(bench_cmd(*_smoke(out, "--engine", "ray", "--address", head)), cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    victim = wait_for(lambda: (_ray_cell_workers() or [None])[0], 120, "a Ray worker running a cell")
-    time.sleep(3)
+    victim = wait_for(_ray_worker_training, 120, "a Ray worker training a cell", step=0.02)
     os.kill(victim, signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stdout + stderr
