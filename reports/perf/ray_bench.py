@@ -3,7 +3,7 @@
 Timing harness (not a command users run, so not in the package). Each measurement is the
 wall time of one `bench grid` command in a fresh folder, imports and Ray connection included.
 Order: local, ray(2 CPUs), ray(2 CPUs), local (ABBA), then ray(1 CPU) on a 1-CPU head.
-Writes reports/perf/ray.json and ray.md.  Run from the repository root:
+Writes reports/perf/ray.json (ray.md is written by hand from it).  Run from the repository root:
     python reports/perf/ray_bench.py [--timesteps 8192]
 """
 
