@@ -108,6 +108,23 @@ def _display_success(s, value_col=None):
     return out
 
 
+def throughput_table(runs):
+    """Median / min / max env steps per second and summed wall hours per (env, algo), from the runs table."""
+    import pandas as pd
+
+    df = runs.dropna(subset=["steps_per_s"]) if "steps_per_s" in runs else runs.iloc[0:0]
+    cols = ["env", "algo", "runs", "median steps/s", "min steps/s", "max steps/s", "wall h (all runs)"]
+    if not len(df):
+        return pd.DataFrame(columns=cols)
+    g = df.groupby(["env", "algo"])
+    out = pd.DataFrame({"runs": g["steps_per_s"].size(),
+                        "median steps/s": g["steps_per_s"].median().round(0).astype(int),
+                        "min steps/s": g["steps_per_s"].min().round(0).astype(int),
+                        "max steps/s": g["steps_per_s"].max().round(0).astype(int),
+                        "wall h (all runs)": (g["wall_time_s"].sum() / 3600).round(2)}).reset_index()
+    return out[cols]
+
+
 def resolve_episodes(runs_dir: Path, episodes):
     """``episodes``: a path, ``None`` (look in the default places) or ``False`` (none)."""
     from bench.report.data import default_episodes_path
@@ -276,6 +293,13 @@ def _blocks(rep: Report) -> list:
         b.append(("p", f"Usable runs (status {' or '.join(f'`{s}`' for s in COUNTED_STATUSES)}, the rule "
                        "`bench evaluate` applies too) per environment and algorithm:"))
         b.append(("table", grid, "runs_grid"))
+        T["throughput"] = throughput_table(runs)
+        if len(T["throughput"]):
+            b.append(("p", "Training throughput per environment and algorithm, from the run manifests: env steps "
+                           "per wall-clock second over each run's sessions (periodic evaluations and checkpoints "
+                           "included), median and range over runs, and the wall time of all runs together. It "
+                           "depends on the machine and on what else ran on it (the manifests name the host):"))
+            b.append(("table", T["throughput"], "throughput"))
     probs = T["problems"]
     if len(probs):
         b.append(("p", f"**{len(probs) - _count(probs, 'used')} run(s) missing, broken or incomplete** (kind "

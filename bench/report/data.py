@@ -29,12 +29,22 @@ MANIFEST_KEYS = ("env", "algo", "seed", "status")
 _SEED_DIR = re.compile(r"^seed(\d+)$")
 
 
+def _rate(manifest: dict) -> float | None:
+    """Env steps per wall-clock second over all of a run's sessions (None when unknown)."""
+    steps, wall = manifest.get("steps_done"), manifest.get("wall_time_s")
+    try:
+        return round(float(steps) / float(wall), 1) if steps and wall and float(wall) > 0 else None
+    except (TypeError, ValueError):
+        return None
+
+
 @dataclass
 class RunSet:
     """What :func:`load_runs` found.
 
     ``runs``: one row per usable run (env, algo, seed, run_dir, status, timesteps,
-    steps_done, wall_time_s, n_evals, last_timesteps).  ``curves``: the union of
+    steps_done, wall_time_s, steps_per_s, n_evals, last_timesteps; steps_per_s = steps_done / wall_time_s,
+    periodic evaluations and checkpoints included).  ``curves``: the union of
     their ``eval.csv`` with env, algo, seed added.  ``problems``: one row per
     broken, incomplete, duplicate or missing run, or warning about a used run
     (run_dir, env, algo, seed, kind, problem; kind in broken, incomplete, missing, used).
@@ -191,12 +201,14 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
             dict(
                 env=env, algo=algo, seed=seed, run_dir=rel, status=status,
                 timesteps=manifest.get("timesteps"), steps_done=manifest.get("steps_done"),
-                wall_time_s=manifest.get("wall_time_s"), n_evals=int(df["timesteps"].nunique()),
+                wall_time_s=manifest.get("wall_time_s"), steps_per_s=_rate(manifest),
+                n_evals=int(df["timesteps"].nunique()),
                 last_timesteps=int(df["timesteps"].max()),
             )
         )
     runs_df = pd.DataFrame(runs, columns=["env", "algo", "seed", "run_dir", "status", "timesteps",
-                                          "steps_done", "wall_time_s", "n_evals", "last_timesteps"])
+                                          "steps_done", "wall_time_s", "steps_per_s", "n_evals",
+                                          "last_timesteps"])
     curves_df = (pd.concat(curves, ignore_index=True)[list(CURVE_COLUMNS)] if curves
                  else pd.DataFrame(columns=list(CURVE_COLUMNS)))
     # Missing = holes in the grid env x algo x seed spanned by every run found (usable or not).

@@ -96,6 +96,26 @@ def _scores_from_files(root, used):
     return mats
 
 
+def test_throughput_table_from_the_manifests(built):
+    """steps/s = steps_done / wall_time_s per run (manifests); the table's median, range and wall hours."""
+    import json
+
+    suite, out, _ = built
+    runs = pd.read_csv(out / "tables" / "runs.csv")
+    for r in runs.itertuples():
+        m = json.loads((suite / r.run_dir / "manifest.json").read_text())
+        assert r.steps_per_s == pytest.approx(round(m["steps_done"] / m["wall_time_s"], 1))
+    tp = pd.read_csv(out / "tables" / "throughput.csv")
+    assert len(tp) == runs.groupby(["env", "algo"]).ngroups
+    for t in tp.to_dict("records"):
+        sub = runs[(runs.env == t["env"]) & (runs.algo == t["algo"])]
+        assert t["runs"] == len(sub)
+        assert t["median steps/s"] == round(sub.steps_per_s.median())
+        assert (t["min steps/s"], t["max steps/s"]) == (round(sub.steps_per_s.min()), round(sub.steps_per_s.max()))
+        assert t["wall h (all runs)"] == pytest.approx(round(sub.wall_time_s.sum() / 3600, 2))
+    assert (out / "tables" / "throughput.md").read_text().startswith("| env | algo | runs | median steps/s")
+
+
 def test_aggregates_equal_rliable_on_the_raw_files(built):
     root, out, _ = built
     runs = pd.read_csv(out / "tables" / "runs.csv")
