@@ -26,6 +26,7 @@ from typing import Any
 from bench.errors import UserError
 
 BUFFER_DIR = Path(__file__).parent / "buffers"
+CLOCKS = ("time", "space")  # the imitation wrapper's reference clocks (bench.ctorl.imitation)
 
 HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "w_imi": ((float,), 0.5, "imitation weight w_I in [0, 1]: r = w_I r_imi + (1 - w_I) r_task"),
@@ -39,6 +40,8 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "rsi": ((bool,), False, "reference state initialisation at training resets (DeepMimic RSI)"),
     "rsi_prob": ((float,), 0.9, "with rsi: probability of starting in a reference state (motion_imitation 0.9)"),
     "residual": ((bool,), False, "residual actions: the env gets clip(reference action + policy action)"),
+    "clock": ((str,), "time", "reference clock: time (one reference step per env step, seed 000) or space "
+                              "(the reference state at the robot's block-relative x)"),
 }
 
 
@@ -91,6 +94,9 @@ def validate(hp: dict[str, Any], env_entry) -> None:
     for key in ("start_tol", "k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"):
         if not float(get(key)) > 0.0:
             raise UserError(f"hyperparameter '{key}' must be > 0, got {get(key)}; fix the value")
+    if get("clock") not in CLOCKS:
+        raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
+                        "fix the value")
     if env_entry.family != "laikago":
         raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0, LaikagoHurdle-v0), "
                         f"not '{env_entry.id}'; pick one of those envs")

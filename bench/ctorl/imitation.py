@@ -36,7 +36,14 @@ reference's states ``0 .. first_success_step + 1`` (the first state with success
 imitated; the stored trajectories fall after that (reports/cto/README.md). While the robot's
 block-relative trunk x is more than ``start_tol`` short of the reference start's (-0.5 m),
 the clock waits and ``r_imi`` compares against the first reference state ``s_0``; from the
-step on which it gets there the clock advances one reference step per env step.
+step on which it gets there the clock advances one reference step per env step (``clock =
+"time"``, the default and seed 000's). Option ``clock = "space"`` (ours, off by default): the clock
+follows the robot's block-relative trunk x instead of time, i.e. it stands at the first reference
+state whose x (running maximum) is at or beyond the robot's, never moving back, and the reference
+ends once the robot passes its last x. A policy that runs faster or slower than the reference (the
+trained policies arrive at ~2.3 m/s where the references start from standing, reports/cto-rl) is
+then compared with the reference pose *at the same place* relative to the block, where the time
+clock compares it with a pose the reference reaches elsewhere.
 
 After the reference's end the imitation term **drops out**: ``r = r_task`` (``info["imitating"]``
 False, ``r_imi`` reported as 0). Holding the last state instead would keep rewarding the
@@ -95,6 +102,7 @@ class ImitationParams:
     rsi: bool = False
     rsi_prob: float = 0.9
     residual: bool = False
+    clock: str = "time"  # one of bench.ctorl.CLOCKS
 
 
 @dataclass
@@ -117,6 +125,10 @@ class Reference:
     @property
     def last(self) -> int:
         return len(self.q) - 1
+
+    def index_at(self, x_rel: float) -> int:
+        """Space clock: the first state whose running-maximum trunk x is >= ``x_rel`` (last + 1 past the end)."""
+        return int(np.searchsorted(np.maximum.accumulate(self.pos[:, 0]), x_rel, side="left"))
 
 
 # ----------------------------------------------------------------------------- state features
@@ -202,9 +214,11 @@ class CTOImitation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def _near(self) -> float:
         return float(self.env.unwrapped.current_task.near)
 
+    def _x_rel(self) -> float:
+        return float(self.env.unwrapped.data.qpos[0]) - self._near()
+
     def _reached_start(self) -> bool:
-        x_rel = float(self.env.unwrapped.data.qpos[0]) - self._near()
-        return x_rel >= self.ref.pos[0, 0] - self.params.start_tol
+        return self._x_rel() >= self.ref.pos[0, 0] - self.params.start_tol
 
     def _ref_index(self) -> int:
         return 0 if not self.started else min(self.clock, self.ref.last)
@@ -281,7 +295,10 @@ class CTOImitation(gym.Wrapper, gym.utils.RecordConstructorArgs):
             a = np.clip(self.reference_action() + a, -1.0, 1.0)
         obs, r_task, terminated, truncated, info = self.env.step(a)
         if self.started:
-            self.clock += 1
+            if self.params.clock == "space":
+                self.clock = max(self.clock, min(self.ref.index_at(self._x_rel()), self.ref.last + 1))
+            else:
+                self.clock += 1
         elif self._reached_start():
             self.clock = 0
         w = self.params.w_imi

@@ -59,6 +59,7 @@ def _buffer_copy(tmp_path, task="hurdle"):
 
 @pytest.mark.parametrize("case, msg", [
     ("w_imi", "hyperparameter 'w_imi' must be in [0, 1], got 1.5"),
+    ("clock", "hyperparameter 'clock' must be one of time, space, got 'phase'"),
     ("missing", "not found (need buffer.npz and buffer.json)"),
     ("other_task", "is for task 'hurdle' (LaikagoHurdle-v0), not LaikagoJumpUp-v0"),
     ("corrupt", "is corrupt (checksum differs"),
@@ -69,6 +70,8 @@ def test_bad_input_is_one_line_before_anything_is_written(tmp_path, capsys, case
     env, extra = "LaikagoJumpUp-v0", []
     if case == "w_imi":
         extra = ["--set", "w_imi=1.5"]
+    elif case == "clock":
+        extra = ["--set", "clock=phase"]
     elif case == "missing":
         extra = ["--set", f"buffer={tmp_path / 'nowhere'}"]
     elif case == "other_task":

@@ -164,3 +164,44 @@ def test_shipped_buffers_are_the_committed_seed0_buffers(task, env_id):
     for ext in ("npz", "json"):
         committed = Path(__file__).parents[2] / f"results/cto/{task}/curricular/buffer.{ext}"
         assert shipped.with_suffix(f".{ext}").read_bytes() == committed.read_bytes()
+
+
+def test_space_clock_follows_the_robot_along_the_block(make_wrapped):
+    """clock=space: the reference state is the first one at or beyond the robot's block-relative x
+    (running maximum), it never moves back, and the reference ends once the robot is past its end."""
+    env = make_wrapped(clock="space")
+    _, info = env.reset(seed=0, options={"height": 0.2, "x": 0.0})
+    assert info["ref_clock"] == 0  # the env starts the trunk at the reference's start
+    ref, base = env.ref, env.unwrapped
+    near = float(base.current_task.near)
+    expected = 0
+    for _ in range(4):  # standing (zero action): the time clock would be at 4, the space clock follows x
+        _, _, _, _, info = env.step(np.zeros(12))
+        expected = max(expected, ref.index_at(float(base.data.qpos[0]) - near))
+        assert info["ref_clock"] == expected
+    assert info["ref_clock"] < 4
+    xs = np.maximum.accumulate(ref.pos[:, 0])
+    j = int(np.argmax(xs > xs[0] + 0.3))  # a state 0.3 m into the reference
+    assert 0 < j < ref.last
+    base.data.qpos[0] = xs[j] + near
+    mujoco.mj_forward(base.model, base.data)
+    _, _, _, _, info = env.step(np.zeros(12))
+    x_now = float(base.data.qpos[0]) - near
+    assert info["ref_clock"] == ref.index_at(x_now) and abs(info["ref_clock"] - j) <= 2 and info["imitating"]
+    base.data.qpos[0] -= 0.2  # moving back does not move the reference back
+    mujoco.mj_forward(base.model, base.data)
+    _, _, _, _, back = env.step(np.zeros(12))
+    assert back["ref_clock"] == info["ref_clock"]
+    base.data.qpos[0] = xs[-1] + near + 0.5  # past the reference's last x: imitation has ended
+    mujoco.mj_forward(base.model, base.data)
+    _, r, _, _, past = env.step(np.zeros(12))
+    assert past["ref_clock"] == ref.last + 1 and not past["imitating"] and r == past["r_task"] and past["r_imi"] == 0.0
+
+
+def test_space_clock_on_the_reference_itself_tracks_it(make_wrapped):
+    """Replaying a stage's own actions, the space clock is the time clock (the committed references move
+    forward at every step) and imitation is exact."""
+    env = make_wrapped("LaikagoJumpUp-v0", clock="space")
+    F, infos, _ = _replay(env, 4)
+    assert [i["ref_clock"] for i in infos[:F]] == list(range(1, F + 1))
+    assert all(i["r_imi"] == pytest.approx(1.0, abs=1e-12) for i in infos[:F])
