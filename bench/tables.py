@@ -99,7 +99,11 @@ def budget_caption(budget) -> str:
         return ""
     steps = sorted({int(s) for s in budget["steps_done"]})
     span = f"{steps[0]}" if len(steps) == 1 else f"{steps[0]}-{steps[-1]}"
-    parts = [f"{r.algo}: {r.meaning}" for r in budget.itertuples()]
+    # one part per distinct (algo, meaning); the env is named only where an algo's meaning differs by env
+    rows = budget.drop_duplicates(subset=["algo", "meaning"])
+    multi = rows["algo"].duplicated(keep=False)
+    parts = [f"{r.algo} on {r.env}: {r.meaning}" if m else f"{r.algo}: {r.meaning}"
+             for r, m in zip(rows.itertuples(), multi)]
     return f"Training budget: {span} environment steps per run ({'; '.join(parts)})."
 
 
@@ -195,11 +199,13 @@ def success_table(df, param: str):
     return table[["env", "algo", param, "success_rate", "successes", "episodes"]]
 
 
-def _write_formats(table, out: Path, stem: str, index: bool, caption: str, latex: bool = True) -> list[Path]:
+def _write_formats(table, out: Path, stem: str, index: bool, caption: str, latex: bool = True,
+                   floatfmt: str | tuple[str, ...] = ".1f") -> list[Path]:
+    """CSV (full precision), Markdown and optionally LaTeX; ``floatfmt``: one format or one per column."""
     paths = [out / f"{stem}.csv", out / f"{stem}.md"]
     with atomic_path(paths[0]) as tmp:
         table.to_csv(tmp, index=index)
-    md = table.to_markdown(index=index, floatfmt=".1f") if len(table) else "(empty)"
+    md = table.to_markdown(index=index, floatfmt=floatfmt) if len(table) else "(empty)"
     atomic_write_text(paths[1], f"{caption}\n\n{md}\n")
     if latex:
         paths.append(out / f"{stem}.tex")
@@ -251,8 +257,10 @@ def write_tables(df, out: Path, skipped: list[tuple[str, str]], sweep_param: str
                                 f"mean_distance = forward distance (end minus start of the env's position "
                                 f"key).{_no_distance_note(df)} {budget_caption(budget)}".rstrip())
         if sweep_param:
+            # the swept value to 3 decimals (0.05 m steps must not round together), the rate to 3
             files += _write_formats(success_table(df, sweep_param), out, f"success_by_{sweep_param}", False,
-                                    f"Success rate by {sweep_param}", latex=False)
+                                    f"Success rate by {sweep_param}", latex=False,
+                                    floatfmt=("", "", ".3g", ".3f", "", ""))
     if budget is not None and len(budget):
         files += _write_formats(budget, out, "budget", False,
                                 "Training budget per env and algorithm and what it means (on-policy: policy "

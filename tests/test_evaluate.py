@@ -41,11 +41,16 @@ def toy_entry(monkeypatch):
 
 
 def test_sweep_success_by_parameter(toy_runs, toy_entry):
-    out = evaluate_runs(toy_runs / "results", episodes=4, out=toy_runs / "rep", sweep="offset=0:0.4:0.2",
+    out = evaluate_runs(toy_runs / "results", episodes=4, out=toy_runs / "rep", sweep="offset=0:0.15:0.05",
                         progress=False)
     df = out.episodes
-    assert sorted(df["offset"].unique()) == [0.0, 0.2, 0.4]
-    assert len(df) == 3 * 3 * 4  # runs x values x episodes
+    assert sorted(df["offset"].unique()) == pytest.approx([0.0, 0.05, 0.1, 0.15])
+    assert len(df) == 3 * 4 * 4  # runs x values x episodes
+    md = (toy_runs / "rep" / "success_by_offset.md").read_text()
+    shown = [line.split("|")[3].strip() for line in md.splitlines()[4:]]  # rows after caption and header
+    n_algos = df["algo"].nunique()
+    for v in ("0", "0.05", "0.1", "0.15"):  # 0.05 steps are not rounded together
+        assert shown.count(v) == n_algos, (v, md)
     table = pd.read_csv(toy_runs / "rep" / "success_by_offset.csv")
     for _, row in table.iterrows():
         sub = df[(df["algo"] == row["algo"]) & (df["offset"] == row["offset"])]
@@ -54,7 +59,7 @@ def test_sweep_success_by_parameter(toy_runs, toy_entry):
         assert row["success_rate"] == pytest.approx(sub["is_success"].mean())
     agg = pd.read_csv(toy_runs / "rep" / "aggregate.csv").set_index("algo")
     assert agg.loc["ppo", "n_seeds"] == 2 and agg.loc["a2c", "n_seeds"] == 1
-    assert agg.loc["ppo", "n_episodes"] == 24
+    assert agg.loc["ppo", "n_episodes"] == 2 * 4 * 4  # seeds x values x episodes
 
 
 def test_parse_sweep():
@@ -267,6 +272,12 @@ def test_budget_meaning_from_the_manifest():
     table = T.budget_table([ppo, {**ppo, "seed": 1}, sac])
     assert list(table["n_runs"]) == [1 + 1, 1] and list(table["algo"]) == ["ppo", "sac"]
     assert "20000-20480 environment steps" in T.budget_caption(table)
+    # the same meaning on two envs is said once; different meanings on two envs name their env
+    walker = {**ppo, "env": "Walker2d-v5"}
+    assert T.budget_caption(T.budget_table([ppo, walker])).count("ppo") == 1
+    longer = {**walker, "steps_done": 40960, "timesteps": 40000}
+    cap = T.budget_caption(T.budget_table([ppo, longer]))
+    assert "ppo on Hopper-v5: 40 policy updates" in cap and "ppo on Walker2d-v5: 80 policy updates" in cap
 
 
 def test_evaluate_cli_on_a_file_is_one_line_error_and_writes_nothing(tmp_path):
