@@ -90,6 +90,24 @@ def _display_poi(poi):
     return out
 
 
+def _display_per_task(metrics, improvement):
+    """Per-env tables for the report: mean and IQM with intervals; P(X > Y) per env."""
+    import pandas as pd
+
+    m = pd.DataFrame({"env": metrics["env"], "algo": metrics["algo"], "runs": metrics["n_runs"],
+                      "mean [95% CI]": [_ci(e, lo, hi) for e, lo, hi in
+                                        zip(metrics["mean"], metrics["lower"], metrics["upper"])],
+                      "IQM [95% CI]": [_ci(e, lo, hi) for e, lo, hi in
+                                       zip(metrics["iqm"], metrics["iqm_lower"], metrics["iqm_upper"])],
+                      "min": metrics["min"], "max": metrics["max"],
+                      "warning": [small_n_warning(int(n)) for n in metrics["n_runs"]]})
+    if not m["warning"].astype(bool).any():
+        m = m.drop(columns="warning")
+    poi = _display_poi(improvement)
+    poi.insert(0, "env", list(improvement["env"]))
+    return m, poi
+
+
 def _per_run_points(scores, tasks):
     """Per-run normalised scores on the tasks, for the small-n table: env, algo, seed, normalised."""
     sub = scores[scores["env"].isin(tasks)].dropna(subset=["normalised"])
@@ -209,6 +227,10 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     score_dict, tasks, N["aggregates"] = S.score_matrices(scores)
     rep.settings["tasks"] = tasks
     _stage("scores", t)
+    if len(scores):
+        t = time.perf_counter()
+        T["per_task_metrics"], T["per_task_improvement"] = S.per_task(scores, reps=fast_reps, seed=seed)
+        _stage("per_task", t)
     if score_dict:
         t = time.perf_counter()
         agg = S.aggregate_metrics(score_dict, reps=reps, seed=seed)
@@ -340,6 +362,19 @@ def _blocks(rep: Report) -> list:
               "references"))
     b.append(("p", "Per environment and algorithm (raw returns across seeds):"))
     b.append(("table", T["score_summary"], "score_summary"))
+    if "per_task_metrics" in T and len(T["per_task_metrics"]):
+        b.append(("h2", "Per environment"))
+        b.append(("p", "Each environment on its own, on raw scores (no normalisation needed within one task): "
+                       "mean and IQM over runs (seeds) with 95% bootstrap intervals over runs (rliable "
+                       f"`get_interval_estimates` on a one-task matrix, {st['fast_reps']} repetitions), and "
+                       "P(X > Y) per environment with X the algorithm of higher mean (independent bootstrap over "
+                       "each algorithm's runs). With few runs an interval only spans the runs' own values: read "
+                       "min and max beside it. Data: `tables/per_task_metrics.csv`, "
+                       "`tables/per_task_improvement.csv`."))
+        shown, poi = _display_per_task(T["per_task_metrics"], T["per_task_improvement"])
+        b.append(("table", shown, "per_task"))
+        if len(poi):
+            b.append(("table", poi, "per_task_poi"))
 
     # aggregates
     b.append(("h2", "Aggregate metrics"))

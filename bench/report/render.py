@@ -19,7 +19,8 @@ from bench.io import atomic_path, atomic_write_text
 
 #: tables that are also written as Markdown files next to their CSV
 MARKDOWN_TABLES = ("aggregate_metrics", "probability_of_improvement", "success_overall", "success_by_parameter",
-                   "score_summary", "episode_summary", "references", "problems", "per_run_scores", "throughput")
+                   "score_summary", "episode_summary", "references", "problems", "per_run_scores", "throughput",
+                   "per_task", "per_task_poi")
 
 
 # ---------------------------------------------------------------------------------------------- files

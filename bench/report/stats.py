@@ -193,6 +193,40 @@ def probability_of_improvement(score_dict: dict, reps: int = 2000, seed: int = 0
     return pd.DataFrame(rows, columns=["algo_x", "algo_y", "estimate", "lower", "upper", "reps", "n_x", "n_y"])
 
 
+def per_task(scores, reps: int = 2000, seed: int = 0):
+    """Per-environment comparison on raw returns (no normalisation needed within one task).
+
+    Returns ``(metrics, improvement)``. ``metrics``: env, algo, n_runs, mean, lower, upper, iqm,
+    iqm_lower, iqm_upper, min, max: the mean and IQM over the runs (seeds) with 95 % bootstrap
+    intervals (rliable's stratified bootstrap on a one-task ``(runs, 1)`` matrix = a plain bootstrap
+    over seeds). ``improvement``: env, algo_x, algo_y, estimate, lower, upper, n_x, n_y:
+    P(X > Y) on that env, X the algorithm with the higher mean. Every env with a score, normalised
+    or not (the Laikago tasks too).
+    """
+    import pandas as pd
+
+    rows, pairs = [], []
+    for env, g in scores.groupby("env", sort=True):
+        mats = {a: gg.sort_values("seed")["score"].to_numpy(dtype=float)[:, None]
+                for a, gg in g.groupby("algo", sort=True)}
+        for a, m in mats.items():
+            point, ci = _interval(m, M.aggregates, reps, seed)
+            i_mean, i_iqm = M.AGGREGATE_METRICS.index("mean"), M.AGGREGATE_METRICS.index("iqm")
+            rows.append(dict(env=env, algo=a, n_runs=m.shape[0], mean=point[i_mean], lower=ci[0, i_mean],
+                             upper=ci[1, i_mean], iqm=point[i_iqm], iqm_lower=ci[0, i_iqm],
+                             iqm_upper=ci[1, i_iqm], min=float(m.min()), max=float(m.max())))
+        order = sorted(mats, key=lambda a: -float(mats[a].mean()))
+        for i, x in enumerate(order):
+            for y in order[i + 1:]:
+                point, ci = _interval([mats[x], mats[y]], M.probability_of_improvement, reps, seed)
+                pairs.append(dict(env=env, algo_x=x, algo_y=y, estimate=float(point), lower=float(ci.ravel()[0]),
+                                  upper=float(ci.ravel()[1]), n_x=mats[x].shape[0], n_y=mats[y].shape[0]))
+    metrics = pd.DataFrame(rows, columns=["env", "algo", "n_runs", "mean", "lower", "upper", "iqm", "iqm_lower",
+                                          "iqm_upper", "min", "max"])
+    improvement = pd.DataFrame(pairs, columns=["env", "algo_x", "algo_y", "estimate", "lower", "upper", "n_x", "n_y"])
+    return metrics, improvement
+
+
 def performance_profiles(score_dict: dict, taus=None, reps: int = 2000, seed: int = 0):
     """Score distributions: fraction of runs with normalised score > tau, with 95 % intervals.
 

@@ -116,6 +116,30 @@ def test_throughput_table_from_the_manifests(built):
     assert (out / "tables" / "throughput.md").read_text().startswith("| env | algo | runs | median steps/s")
 
 
+def test_per_environment_tables_from_the_run_scores(built):
+    """Per env: mean/IQM of the run scores with intervals inside [min, max]; P(X > Y) = rliable's on raw scores."""
+    from scipy.stats import trim_mean
+
+    _, out, _ = built
+    scores = pd.read_csv(out / "tables" / "scores.csv")
+    m = pd.read_csv(out / "tables" / "per_task_metrics.csv")
+    assert len(m) == scores.groupby(["env", "algo"]).ngroups
+    for r in m.to_dict("records"):
+        sub = scores[(scores.env == r["env"]) & (scores.algo == r["algo"])]["score"].to_numpy()
+        assert r["n_runs"] == len(sub) and r["mean"] == pytest.approx(sub.mean())
+        assert r["iqm"] == pytest.approx(trim_mean(sub, 0.25))
+        assert sub.min() - 1e-9 <= r["lower"] <= r["mean"] <= r["upper"] <= sub.max() + 1e-9
+        assert (r["min"], r["max"]) == pytest.approx((sub.min(), sub.max()))
+    poi = pd.read_csv(out / "tables" / "per_task_improvement.csv")
+    for r in poi.to_dict("records"):
+        x = scores[(scores.env == r["env"]) & (scores.algo == r["algo_x"])]["score"].to_numpy()
+        y = scores[(scores.env == r["env"]) & (scores.algo == r["algo_y"])]["score"].to_numpy()
+        assert x.mean() >= y.mean()  # X is the one with the higher mean
+        assert r["estimate"] == pytest.approx(rm.probability_of_improvement(x[:, None], y[:, None]))
+    md = (out / "report.md").read_text()
+    assert "## Per environment" in md and (out / "tables" / "per_task.md").read_text().startswith("| env | algo |")
+
+
 def test_aggregates_equal_rliable_on_the_raw_files(built):
     root, out, _ = built
     runs = pd.read_csv(out / "tables" / "runs.csv")
@@ -180,7 +204,7 @@ def test_no_episodes_flag_and_episodes_option(tmp_path, suite, episodes_csv, cap
     lines = capsys.readouterr().out.splitlines()
     # one progress line per computed stage (output is not a terminal: no live display), then the scores line
     stages = [ln for ln in lines if ln.startswith("report: ")]
-    assert [ln.split()[1] for ln in stages] == ["load", "curves", "scores", "aggregate_metrics",
+    assert [ln.split()[1] for ln in stages] == ["load", "curves", "scores", "per_task", "aggregate_metrics",
                                                 "performance_profiles", "probability_of_improvement", "episodes"]
     assert all(ln.endswith(" s") for ln in stages)
     assert lines[len(stages)].startswith(f"scores: test episodes from {moved} (")
