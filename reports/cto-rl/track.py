@@ -37,7 +37,8 @@ def run_rows(run_dir: Path, heights: list[float], episodes: int) -> list[dict]:
     hp = {k: spec[1] for k, spec in HYPERPARAMS.items()}
     if m["algo"] == "cto-rl":
         trained = m.get("hyperparams") or {}
-        hp.update({k: trained[k] for k in ("buffer", "w_imi", "start_tol", "residual") if k in trained})
+        # the clock changes the policy's inputs (phase, next target), so it is kept as trained
+        hp.update({k: trained[k] for k in ("buffer", "w_imi", "start_tol", "residual", "clock") if k in trained})
     env = wrap_env(entry.make(), hp, entry, training=False)
     n_obs = int(np.prod(run.model.observation_space.shape))
     label = run_dir.parents[2].name if run_dir.parents[2].name not in ("campaign",) else "campaign"
