@@ -81,7 +81,8 @@ def test_default_out_is_the_run_folder_and_the_report_embeds_it_or_records_it(ti
     assert p.returncode == 0, p.stderr[-2000:]
     assert (run_dir / "videos/episode-seed1000000.mp4").is_file()
 
-    from bench.report.build import compute_report, write_report
+    from bench.report.build import compute_report
+    from bench.report.render import write_report
 
     rep = compute_report(tmp_path / "results", episodes=False, reps=20, fast_reps=20)
     write_report(rep, tmp_path / "report")

@@ -80,7 +80,8 @@ def run(args) -> int:
         return perf_main(["--reps", str(args.reps), "--fast-reps", str(args.fast_reps)]
                          + (["--out", args.out] if args.out else []))
 
-    from bench.report.build import compute_report, write_report
+    from bench.report.build import compute_report
+    from bench.report.render import write_report
 
     from bench.config import default_results
     from bench.io import output_root

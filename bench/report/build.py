@@ -2,12 +2,13 @@
 
 ``compute_report`` loads and computes everything and returns a :class:`Report`
 (tables as tidy DataFrames, figures as matplotlib Figures, notes); it writes
-nothing.  :func:`bench.report.render.write_report` (also importable from here) is
-the only function in bench.report that writes files.
+nothing.  :func:`bench.report.render.write_report` is the only function in
+bench.report that writes files.
 
 From Python::
 
-    from bench.report.build import compute_report, write_report
+    from bench.report.build import compute_report
+    from bench.report.render import write_report
     rep = compute_report("results", reps=50000)
     rep.tables["aggregate_metrics"]          # tidy DataFrame
     rep.figures["learning_curves"]           # matplotlib Figure
@@ -22,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.errors import UserError
-from bench.report.render import _ci, write_report  # noqa: F401  (write_report: the module's documented pair)
+from bench.report.render import _ci
 
 
 

@@ -6,7 +6,8 @@ import pytest
 
 from bench.report import plots as P
 from bench.report import stats as S
-from bench.report.build import compute_report, write_report
+from bench.report.build import compute_report
+from bench.report.render import write_report
 from bench.report.synthetic import make_suite
 
 
