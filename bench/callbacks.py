@@ -26,6 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from bench.io import atomic_write_csv
 
 EVAL_COLUMNS = ["timesteps", "episode", "return", "length"]
+SUCCESS_COLUMN = "is_success"  # added to eval.csv when the env reports info["is_success"] (latched per episode)
 
 OnEval = Callable[[int, np.ndarray], "bool | None"]
 
@@ -38,7 +39,9 @@ class PeriodicEvaluation(BaseCallback):
     """Evaluate when the step count crosses a multiple of ``eval_freq`` (and at step 0).
 
     ``rows`` holds the evaluations so far (kept on resume); each evaluation appends
-    ``eval_episodes`` rows and rewrites ``run_dir/eval.csv`` atomically.
+    ``eval_episodes`` rows and rewrites ``run_dir/eval.csv`` atomically. Envs that report
+    ``info["is_success"]`` (the Laikago tasks) get an ``is_success`` column: the flag at the
+    episode's last step, so success rate against env steps comes from the deterministic policy.
     """
 
     def __init__(self, eval_env, run_dir: Path, eval_freq: int, eval_episodes: int, eval_seed: int,
@@ -84,12 +87,24 @@ class PeriodicEvaluation(BaseCallback):
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.model.get_env(), self.eval_env)
         self.eval_env.seed(self.eval_seed)  # the same start states at every evaluation
+        successes: list = []
+
+        def on_step(local_vars, _globals) -> None:  # SB3 calls it per env step; count real episode ends
+            info = local_vars["info"]
+            if local_vars["done"] and "episode" in info:
+                successes.append(bool(info[SUCCESS_COLUMN]) if SUCCESS_COLUMN in info else None)
+
         returns, lengths = evaluate_policy(self.model, self.eval_env, n_eval_episodes=self.eval_episodes,
-                                           deterministic=True, return_episode_rewards=True, warn=False)
+                                           deterministic=True, return_episode_rewards=True, warn=False,
+                                           callback=on_step)
         returns = np.asarray(returns, dtype=float)
         for i, (ret, length) in enumerate(zip(returns, lengths)):
-            self.rows.append({"timesteps": steps, "episode": i, "return": float(ret), "length": int(length)})
-        atomic_write_csv(self.run_dir / "eval.csv", pd.DataFrame(self.rows, columns=EVAL_COLUMNS))
+            row = {"timesteps": steps, "episode": i, "return": float(ret), "length": int(length)}
+            if i < len(successes) and successes[i] is not None:
+                row[SUCCESS_COLUMN] = successes[i]
+            self.rows.append(row)
+        columns = EVAL_COLUMNS + ([SUCCESS_COLUMN] if any(SUCCESS_COLUMN in r for r in self.rows) else [])
+        atomic_write_csv(self.run_dir / "eval.csv", pd.DataFrame(self.rows, columns=columns))
         self.eval_time += time.perf_counter() - t0
         if not np.all(np.isfinite(returns)):
             raise Diverged(f"evaluation return is not finite at step {steps}")

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from bench import __version__
-from bench.callbacks import EVAL_COLUMNS, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
+from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
 from bench.config import RunSpec, model_kwargs, resolve_hyperparams
 from bench.errors import BenchWarning, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir, read_json
@@ -53,7 +53,7 @@ DEFAULT_CHECKPOINT_FREQ = 50_000  # steps between checkpoints when evaluation is
 class TrainResult:
     run_dir: Path
     manifest: dict[str, Any]
-    evals: Any  # pandas.DataFrame with EVAL_COLUMNS
+    evals: Any  # pandas.DataFrame with EVAL_COLUMNS (+ is_success where the env reports it)
     stopped: bool = False
 
 
@@ -292,7 +292,8 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     manifest.pop("error", None)
     end_session("stopped" if stopped else "complete", int(model.num_timesteps),
                 finished=now_iso(), eval_time_s=round(evaluation.eval_time, 3))
-    evals = pd.DataFrame(rows, columns=EVAL_COLUMNS)
+    extra = [SUCCESS_COLUMN] if any(SUCCESS_COLUMN in r for r in rows) else []
+    evals = pd.DataFrame(rows, columns=EVAL_COLUMNS + extra)
     return TrainResult(run_dir, dict(manifest), evals, stopped=stopped)
 
 

@@ -288,3 +288,23 @@ def test_evaluate_cli_on_a_file_is_one_line_error_and_writes_nothing(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().startswith("error: --runs") and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_eval_csv_records_success_of_each_evaluation_episode(tmp_path):
+    """Envs reporting info['is_success'] get an is_success column in eval.csv, one flag per evaluation
+    episode: on ToyLoose-v0 success means mean squared error < 0.2 over the 20 steps, i.e.
+    return > -0.2 * length, so each row's flag can be checked against its own return."""
+    res = train(RunSpec(env="ToyLoose-v0", algo="ppo", seed=3, timesteps=256, out=tmp_path,
+                        overrides={"n_steps": 64, "net_arch": [8]}, eval_freq=64, eval_episodes=8, progress=False))
+    ev = pd.read_csv(res.run_dir / "eval.csv")
+    assert list(ev.columns) == ["timesteps", "episode", "return", "length", "is_success"]
+    assert sorted(ev["timesteps"].unique()) == [0, 64, 128, 192, 256] and ev["is_success"].dtype == bool
+    assert list(ev["is_success"]) == list(ev["return"] > -0.2 * ev["length"])
+    assert ev["is_success"].any() and not ev["is_success"].all(), ev  # both outcomes occur
+    assert list(res.evals.columns) == list(ev.columns)
+
+
+def test_eval_csv_has_no_success_column_for_envs_without_it(tmp_path):
+    res = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=128, out=tmp_path,
+                        overrides={"n_steps": 64, "net_arch": [8]}, eval_freq=128, eval_episodes=1, progress=False))
+    assert list(pd.read_csv(res.run_dir / "eval.csv").columns) == ["timesteps", "episode", "return", "length"]

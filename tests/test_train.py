@@ -39,7 +39,7 @@ def test_run_folder_contents(tmp_path):
         assert key in m, key
     assert m["versions"]["stable-baselines3"].startswith("2.") and m["steps_per_s"] > 0
     ev = pd.read_csv(rd / "eval.csv")
-    assert list(ev.columns) == ["timesteps", "episode", "return", "length"]
+    assert list(ev.columns) == ["timesteps", "episode", "return", "length", "is_success"]  # ToyTarget reports it
     assert sorted(ev["timesteps"].unique()) == [0, 256, 512]
     assert (ev.groupby("timesteps").size() == 3).all() and (ev["length"] == 20).all()
     mon = pd.read_csv(rd / "monitor.csv", skiprows=1)

@@ -3,7 +3,7 @@
 obs = [target, offset]; action a in [-1, 1]; reward = -(a - target)^2 per step;
 20 steps per episode.  ``reset(options={"offset": v})`` sets a task parameter
 that is reported in ``info`` (for sweep tests); ``is_success`` is true when the
-mean squared error of the episode is below 0.05.
+mean squared error of the episode is below ``success_mse`` (default 0.05).
 """
 
 from __future__ import annotations
@@ -16,11 +16,13 @@ from gymnasium import spaces
 class ToyTarget(gym.Env):
     metadata = {"render_modes": []}
 
-    def __init__(self, episode_steps: int = 20, nan_after: int | None = None, render_mode=None):
+    def __init__(self, episode_steps: int = 20, nan_after: int | None = None, render_mode=None,
+                 success_mse: float = 0.05):
         self.observation_space = spaces.Box(-2.0, 2.0, shape=(2,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.episode_steps = episode_steps
         self.nan_after = nan_after
+        self.success_mse = success_mse
         self.total_steps = 0
 
     def _obs(self):
@@ -47,5 +49,5 @@ class ToyTarget(gym.Env):
         done = self.t >= self.episode_steps
         info = {"offset": self.offset}
         if done:
-            info["is_success"] = self.sq_err / self.t < 0.05
+            info["is_success"] = self.sq_err / self.t < self.success_mse
         return self._obs(), reward, False, done, info
