@@ -42,8 +42,9 @@ def _jsonish(v: Any) -> Any:
     return json.loads(json.dumps(v, default=str))
 
 
-def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False) -> list[Cell]:
-    """What each cell needs; raises UserError for a cell trained with other hyperparameters."""
+def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status_only: bool = False) -> list[Cell]:
+    """What each cell needs; raises UserError for a cell trained with other hyperparameters, and
+    (unless ``status_only``: ``bench grid --status`` reports it) for a cell a live grid is training."""
     from bench.config import resolve_hyperparams
     from bench.registry import get_algo
     from bench.train import rounded_budget, run_dir_for
@@ -68,6 +69,8 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False) -> lis
             action = "skip" if evaluated_episodes(rd) >= grid.test_episodes else "evaluate"
         elif state.status == "left":
             action = "train"
+        elif state.status == "running" and status_only:
+            action = "running"
         elif state.status == "running":
             raise UserError(f"cell '{rd}' is being trained by a running grid (see `bench grid --status`); "
                             f"wait for it or stop that command first")
@@ -87,7 +90,7 @@ def resume_or_restart(spec, state: CellState) -> tuple[str, Any]:
 def status_lines(grid: Grid, out: Path) -> list[str]:
     """``bench grid --status``: one line per cell and the totals."""
     manifest = read_grid_manifest(out)
-    cells = plan(grid, out, alive=driver_alive(manifest)) if out.exists() else plan(grid, out)
+    cells = plan(grid, out, alive=driver_alive(manifest), status_only=True) if out.exists() else plan(grid, out)
     lines = [f"grid {grid.name} in {out}" + (f" (started at commit {manifest.get('git_commit')})"
                                              if manifest else " (not started)")]
     counts = {"done": 0, "running": 0, "failed": 0, "left": 0}

@@ -122,9 +122,21 @@ def test_plan_and_status_follow_the_run_folders(tmp_path):
     (rd / "manifest.json").write_text(json.dumps(m))
     assert [(c.state.status, c.action) for c in plan(grid, out)] == [("interrupted", "resume")]
     assert "interrupted; resumes from checkpoint" in "\n".join(status_lines(grid, out))
-    # other hyperparameters for a cell with a run folder: one line, nothing retrained
-    from bench.errors import UserError
+    # while a live grid trains the cell, --status reports it running and a second grid refuses it
+    import socket
 
+    from bench.errors import UserError
+    from bench.grid.state import read_grid_manifest as _read, write_grid_manifest
+
+    gm = _read(out)
+    write_grid_manifest(out, {**gm, "driver": {"pid": os.getpid(), "hostname": socket.gethostname()}})
+    lines = status_lines(grid, out)
+    assert lines[-1] == "done 0, running 1, failed 0, left 0 of 1 cells; 128/128 steps"
+    assert any(" running " in ln for ln in lines[1:-1])
+    with pytest.raises(UserError, match="is being trained by a running grid"):
+        plan(grid, out, alive=True)
+    write_grid_manifest(out, gm)
+    # other hyperparameters for a cell with a run folder: one line, nothing retrained
     changed = from_dict({**_dump_dict(grid), "algo_overrides": {"ppo": {"n_steps": 32, "batch_size": 64,
                                                                         "n_epochs": 1}}}, name="t")
     with pytest.raises(UserError, match="was trained with n_steps=64, the grid now gives 32"):
