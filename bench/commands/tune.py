@@ -62,7 +62,7 @@ def add_parser(subparsers) -> None:
                    help="steps between evaluations; must divide --timesteps (default: timesteps / 10)")
     p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default: the env's)")
     p.add_argument("--space", type=Path, default=None,
-                   help="YAML search space layered over the algorithm's studies/<search_space>.yaml (replace: true to start empty)")
+                   help="YAML search space (a file, or a packaged space by name such as seed001_ppo) layered over the algorithm's studies/<search_space>.yaml (replace: true to start empty)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
                    help="fix a hyperparameter in every trial (removes it from the space); repeatable")
     p.add_argument("--out", type=Path, default=None,

@@ -10,7 +10,8 @@ A space file looks like::
       batch_size:    {type: categorical, choices: [32, 64, 128], at_most: n_steps * n_envs}
       net_arch:      {type: categorical, choices: [[64, 64], [256, 256]]}
 
-``--space FILE`` layers a user file over the algorithm's default space
+``--space FILE|NAME`` layers a user file (or a packaged space by name, e.g. ``seed001_ppo``)
+over the algorithm's default space
 (``studies/<space>.yaml``, ``<space>`` being the registry entry's ``space_name``;
 the files are package data of the top-level ``studies`` package, so a
 non-editable install has them too): its ``space`` entries replace or add parameters, an
@@ -141,7 +142,8 @@ def _factors(expr: Any, where: str, name: str) -> list[str | int]:
 def _read(path: Path, text: str | None = None) -> dict[str, Any]:
     if text is None:
         if not path.is_file():
-            raise UserError(f"search space file '{path}' does not exist; pass an existing YAML file to --space")
+            raise UserError(f"search space file '{path}' does not exist; pass an existing YAML file to --space "
+                            f"or a packaged space ({', '.join(packaged_spaces())})")
         text = path.read_text()
     try:
         data = yaml.safe_load(text) or {}
@@ -162,7 +164,12 @@ def load_space(algo: str, user_file: Path | None = None) -> Space:
 
     space_name = get_algo(algo).space_name
     layers: list[tuple[Path, dict]] = []
-    user = _read(Path(user_file)) if user_file else None
+    if user_file and not Path(user_file).exists() and space_resource(str(user_file)).is_file():
+        # a packaged space by name (e.g. --space seed001_ppo): works from an installed wheel too
+        user = _read(Path(f"studies/{user_file}.yaml"), space_resource(str(user_file)).read_text())
+        user_file = Path(f"studies/{user_file}.yaml")
+    else:
+        user = _read(Path(user_file)) if user_file else None
     if not (user and user.get("replace")):
         res = space_resource(space_name)
         if not res.is_file():

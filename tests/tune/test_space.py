@@ -106,8 +106,23 @@ def test_bad_space_files_are_one_line_errors(tmp_path, content, message):
 
 
 def test_missing_space_file(tmp_path):
-    with pytest.raises(UserError, match="does not exist; pass an existing YAML file"):
+    with pytest.raises(UserError, match="does not exist; pass an existing YAML file.*or a packaged space .*seed001_ppo"):
         load_space("ppo", tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3"])
+def test_seed001_spaces_by_name_are_exactly_seed001s_parameters_and_hold_its_optimum(algo):
+    """--space seed001_<algo>: only the hyperparameters seed 001 tuned, with its Table 1 optimum inside."""
+    from pathlib import Path
+
+    space = load_space(algo, Path(f"seed001_{algo}"))
+    assert set(space.params) == SEED001[algo]
+    table1 = resolve_hyperparams(algo, "BipedalWalker-v3", "seed001")
+    for name, p in space.params.items():
+        assert p.low <= table1[name] <= p.high, (name, table1[name])
+    assert space.fixed == ({"buffer_size": 300000} if algo in ("sac", "td3") else {})
+    with pytest.raises(UserError, match="is for algo 'ppo', not 'sac'"):
+        load_space("sac", Path("seed001_ppo"))
 
 
 def test_tune_figures_use_the_suite_style_and_say_what_they_show(tmp_path):
