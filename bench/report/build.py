@@ -216,6 +216,10 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     _stage("curves", t)
     if len(T["curves"]):
         F["learning_curves"] = P.plot_learning_curves(T["curves"], colors=colors)
+    T["success_curves"] = S.success_curves(runset.curves)
+    if len(T["success_curves"]):
+        F["success_curves"] = P.plot_success_curves(T["success_curves"], colors=colors)
+    T["throughput"] = throughput_table(runset.runs)
 
     # per-run scores, normalisation, aggregates
     t = time.perf_counter()
@@ -316,7 +320,6 @@ def _blocks(rep: Report) -> list:
         b.append(("p", f"Usable runs (status {' or '.join(f'`{s}`' for s in COUNTED_STATUSES)}, the rule "
                        "`bench evaluate` applies too) per environment and algorithm:"))
         b.append(("table", grid, "runs_grid"))
-        T["throughput"] = throughput_table(runs)
         if len(T["throughput"]):
             b.append(("p", "Training throughput per environment and algorithm, from the run manifests: env steps "
                            "per wall-clock second over each run's sessions (periodic evaluations and checkpoints "
@@ -348,6 +351,12 @@ def _blocks(rep: Report) -> list:
         b.append(("figure", "learning_curves", "Learning curves per environment"))
     else:
         b.append(("p", "No evaluation data."))
+    if "success_curves" in rep.figures:
+        b.append(("p", "Success rate of the evaluation episodes against environment steps, for the environments "
+                       "whose eval.csv records `is_success` (deterministic policy; the episodes of every seed "
+                       "pooled at each evaluation step; band = 95% Wilson interval over those episodes, which "
+                       "says nothing about another seed). Data: `tables/success_curves.csv`."))
+        b.append(("figure", "success_curves", "Success rate during training"))
     if N.get("curves"):
         b.append(("ul", N["curves"]))
 

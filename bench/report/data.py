@@ -21,7 +21,8 @@ from bench.errors import UserError
 from bench.evaluate import COUNTED_STATUSES
 
 EVAL_COLUMNS = ("timesteps", "episode", "return", "length")
-CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length")
+CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length", "is_success")
+#: is_success: 1/0 per evaluation episode where eval.csv has it (envs reporting info["is_success"]), else NaN
 PROBLEM_COLUMNS = ("run_dir", "env", "algo", "seed", "kind", "problem")
 #: kind: broken (left out), incomplete (left out), missing (no folder), used (a warning; the run is used)
 EPISODE_FIXED_COLUMNS = ("env", "algo", "seed", "run_dir", "episode", "return", "length", "distance", "is_success")
@@ -130,11 +131,13 @@ def _read_eval(run_dir: Path):
         return None, f"eval.csv lacks column(s) {', '.join(missing)}"
     if df.empty:
         return None, "empty eval.csv (header only, no evaluation yet)"
+    success = (df["is_success"].map({True: 1.0, False: 0.0, "True": 1.0, "False": 0.0, 1: 1.0, 0: 0.0})
+               if "is_success" in df.columns else None)
     for col in EVAL_COLUMNS:
         if col not in df.columns:
             df[col] = float("nan")
         df[col] = pd.to_numeric(df[col], errors="coerce")
-    df = df[list(EVAL_COLUMNS)]
+    df = df[list(EVAL_COLUMNS)].assign(is_success=success if success is not None else float("nan"))
     bad = df["timesteps"].isna() | ~np.isfinite(df["return"].to_numpy(dtype=float))
     if bad.all():
         return None, "eval.csv has no finite returns"

@@ -62,10 +62,11 @@ def _n_label(algo, n) -> str:
 
 
 @styled
-def plot_learning_curve(curves, ax=None, colors=None, title=None, legend=True):
+def plot_learning_curve(curves, ax=None, colors=None, title=None, legend=True, ylabel=None):
     """One environment: estimate against timesteps, one line per algorithm, band = [lower, upper].
 
-    ``curves``: tidy rows of :func:`bench.report.stats.curve_intervals` for ONE env.
+    ``curves``: tidy rows of :func:`bench.report.stats.curve_intervals` (or
+    :func:`~bench.report.stats.success_curves`, with its ``ylabel``) for ONE env.
     """
     fig, ax = _new_axes(ax)
     colors = colors or algo_colors(curves["algo"])
@@ -77,7 +78,7 @@ def plot_learning_curve(curves, ax=None, colors=None, title=None, legend=True):
             ax.fill_between(g["timesteps"], g["lower"], g["upper"], color=colors[algo], alpha=0.2, lw=0)
     stat = str(curves["stat"].iloc[0]).upper() if "stat" in curves and len(curves) else "IQM"
     ax.set_xlabel("environment steps")
-    ax.set_ylabel(f"evaluation return ({stat} over seeds)")
+    ax.set_ylabel(ylabel or f"evaluation return ({stat} over seeds)")
     if title or (len(curves) and "env" in curves):
         ax.set_title(title or str(curves["env"].iloc[0]))
     ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 3))
@@ -112,6 +113,19 @@ def plot_learning_curves(curves, ncols: int = 3, fig=None, colors=None):
     if len(curves):
         stat = str(curves["stat"].iloc[0]).upper()
         fig.suptitle(f"Learning curves ({stat} over seeds, 95% band)", fontsize="medium")
+    return fig
+
+
+@styled
+def plot_success_curves(success, ncols: int = 3, fig=None, colors=None):
+    """Success rate of the evaluation episodes against env steps, one panel per env (95% Wilson band)."""
+    from functools import partial
+
+    one = partial(plot_learning_curve, ylabel="success rate (evaluation episodes)")
+    fig = _env_panels(success, one, ncols, fig, colors)
+    if len(success):
+        fig.suptitle("Success rate during training (evaluation episodes of all seeds pooled, 95% Wilson band)",
+                     fontsize="medium")
     return fig
 
 

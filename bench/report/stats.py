@@ -251,6 +251,26 @@ def performance_profiles(score_dict: dict, taus=None, reps: int = 2000, seed: in
 
 
 # --------------------------------------------------------------------------- learning curves
+def success_curves(curves):
+    """Success rate of the evaluation episodes against env steps, for envs whose eval.csv has
+    ``is_success``: per (env, algo, timesteps) the episodes of every seed pooled, rate and 95 %
+    Wilson interval (over episodes; it says nothing about other seeds). Tidy: env, algo, timesteps,
+    successes, episodes, n_seeds, estimate, lower, upper, stat."""
+    import pandas as pd
+
+    cols = ["env", "algo", "timesteps", "successes", "episodes", "n_seeds", "estimate", "lower", "upper", "stat"]
+    if curves is None or "is_success" not in curves or not curves["is_success"].notna().any():
+        return pd.DataFrame(columns=cols)
+    c = curves.dropna(subset=["is_success"])
+    r = c.groupby(["env", "algo", "timesteps"], as_index=False).agg(
+        successes=("is_success", "sum"), episodes=("is_success", "size"), n_seeds=("seed", "nunique"))
+    r["successes"] = r["successes"].astype(int)
+    r["estimate"] = r["successes"] / r["episodes"]
+    r["lower"], r["upper"] = M.wilson_interval(r["successes"], r["episodes"])
+    r["stat"] = "success rate"
+    return r[cols]
+
+
 def align_curves(curves, max_points: int = 200):
     """Per (env, algo): each seed's curve (mean return over the episodes of each
     evaluation) linearly interpolated onto a common grid.

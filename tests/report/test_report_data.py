@@ -22,7 +22,7 @@ def test_curves_are_the_union_of_eval_csv(suite):
     got = rs.curves.query("env == 'Walker2d-v5' and algo == 'SAC' and seed == 3")
     np.testing.assert_array_equal(got["return"].to_numpy(), raw["return"].to_numpy())
     np.testing.assert_array_equal(got["timesteps"].to_numpy(), raw["timesteps"].to_numpy())
-    assert list(rs.curves.columns) == ["env", "algo", "seed", "timesteps", "episode", "return", "length"]
+    assert list(rs.curves.columns) == ["env", "algo", "seed", "timesteps", "episode", "return", "length", "is_success"]
     assert len(rs.curves) == len(rs.runs) * 8 * 3
 
 
