@@ -131,7 +131,7 @@ def _read_eval(run_dir: Path):
         return None, f"eval.csv lacks column(s) {', '.join(missing)}"
     if df.empty:
         return None, "empty eval.csv (header only, no evaluation yet)"
-    success = (df["is_success"].map({True: 1.0, False: 0.0, "True": 1.0, "False": 0.0, 1: 1.0, 0: 0.0})
+    success = (df["is_success"].map({True: 1.0, False: 0.0, "True": 1.0, "False": 0.0})  # 1/0 hash as True/False
                if "is_success" in df.columns else None)
     for col in EVAL_COLUMNS:
         if col not in df.columns:
