@@ -227,6 +227,23 @@ def per_task(scores, reps: int = 2000, seed: int = 0):
     return metrics, improvement
 
 
+def pair_verdict(improvement, x: str, y: str, env: str | None = None):
+    """Does X beat Y? From a P(X > Y) table (``probability_of_improvement`` or, with ``env``,
+    ``per_task``'s improvement table), in either order of the pair: ``(word, p, lower, upper)``
+    with P(X > Y) and its interval, ``word`` "holds" when the interval lies above 0.5, "reversed"
+    when below, else "not separated"; ``None`` when the table has no such pair."""
+    rows = improvement if env is None else improvement[improvement["env"] == env]
+    row = rows[((rows["algo_x"] == x) & (rows["algo_y"] == y)) | ((rows["algo_x"] == y) & (rows["algo_y"] == x))]
+    if not len(row):
+        return None
+    r = row.iloc[0]
+    if r["algo_x"] == x:
+        p, lo, hi = float(r["estimate"]), float(r["lower"]), float(r["upper"])
+    else:
+        p, lo, hi = 1 - float(r["estimate"]), 1 - float(r["upper"]), 1 - float(r["lower"])
+    return ("holds" if lo > 0.5 else "reversed" if hi < 0.5 else "not separated"), p, lo, hi
+
+
 def performance_profiles(score_dict: dict, taus=None, reps: int = 2000, seed: int = 0):
     """Score distributions: fraction of runs with normalised score > tau, with 95 % intervals.
 

@@ -34,12 +34,12 @@ def _ci(e, lo, hi, fmt="{:.1f}") -> str:
 
 
 def pair_word(poi: pd.DataFrame, x: str, y: str) -> str:
-    row = poi[((poi.algo_x == x) & (poi.algo_y == y)) | ((poi.algo_x == y) & (poi.algo_y == x))]
-    if not len(row):
+    from bench.report.stats import pair_verdict
+
+    v = pair_verdict(poi, x, y)
+    if v is None:
         return f"{x} > {y}: no runs of one of them"
-    r = row.iloc[0]
-    p, lo, hi = (r.estimate, r.lower, r.upper) if r.algo_x == x else (1 - r.estimate, 1 - r.upper, 1 - r.lower)
-    word = "holds" if lo > 0.5 else "reversed" if hi < 0.5 else "not separated"
+    word, p, lo, hi = v
     return f"{x} > {y}: {word} (P = {_ci(p, lo, hi, '{:.2f}')})"
 
 

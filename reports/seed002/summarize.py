@@ -59,15 +59,15 @@ def _ci(e, lo, hi, fmt="{:.1f}") -> str:
 
 def verdict(env: str, poi: pd.DataFrame) -> str:
     """Seed 002's ordering on one env: each claimed pair as separated, not separated, or reversed."""
+    from bench.report.stats import pair_verdict
+
     parts = []
     for x, y in ((CLAIM[0], CLAIM[1]), (CLAIM[1], CLAIM[2]), (CLAIM[0], CLAIM[2])):
-        row = poi[(poi.env == env) & (((poi.algo_x == x) & (poi.algo_y == y)) | ((poi.algo_x == y) & (poi.algo_y == x)))]
-        if not len(row):
+        v = pair_verdict(poi, x, y, env=env)
+        if v is None:
             parts.append(f"{x} vs {y}: no runs")
             continue
-        r = row.iloc[0]
-        p, lo, hi = (r.estimate, r.lower, r.upper) if r.algo_x == x else (1 - r.estimate, 1 - r.upper, 1 - r.lower)
-        word = ("holds" if lo > 0.5 else "reversed" if hi < 0.5 else "not separated")
+        word, p, lo, hi = v
         parts.append(f"{x} > {y}: {word} (P = {_ci(p, lo, hi, '{:.2f}')})")
     return "; ".join(parts)
 

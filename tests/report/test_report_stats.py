@@ -181,3 +181,19 @@ def test_continuous_parameter_is_binned():
     assert len(s) == 10 and s["episodes"].sum() == 400
     assert (s["bin_upper"] - s["bin_lower"]).round(9).nunique() == 1
     assert s.iloc[0].rate == 1.0 and s.iloc[-1].rate == 0.0
+
+
+def test_pair_verdict_reads_either_order_and_judges_by_the_interval():
+    import pandas as pd
+
+    from bench.report.stats import pair_verdict
+
+    poi = pd.DataFrame({"env": ["A", "A", "B"], "algo_x": ["trpo", "ppo", "ppo"], "algo_y": ["ppo", "vpg", "vpg"],
+                        "estimate": [0.9, 0.6, 1.0], "lower": [0.7, 0.3, 1.0], "upper": [1.0, 0.9, 1.0]})
+    assert pair_verdict(poi, "trpo", "ppo", env="A") == ("holds", 0.9, 0.7, 1.0)
+    word, p, lo, hi = pair_verdict(poi, "ppo", "trpo", env="A")  # the reverse pair: 1 - P, bounds swapped
+    assert word == "reversed" and (p, lo, hi) == pytest.approx((0.1, 0.0, 0.3))
+    assert pair_verdict(poi, "ppo", "vpg", env="A")[0] == "not separated"
+    assert pair_verdict(poi, "ppo", "vpg", env="B")[0] == "holds"
+    assert pair_verdict(poi, "trpo", "vpg", env="A") is None
+    assert pair_verdict(poi[poi.env == "B"].drop(columns="env"), "vpg", "ppo")[0] == "reversed"  # no env column
