@@ -95,13 +95,13 @@ def _env_panels(df, plot_one, ncols: int, fig, colors):
     colors = colors or algo_colors(df["algo"])
     for ax, env in zip(axes, envs):
         plot_one(df[df["env"] == env], ax=ax, colors=colors, title=env, legend=False)
-    # one legend for every panel, outside them on the right: never over the lines
+    # one legend for every panel, outside them on the right (centred: never under the figure title)
     handles = {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
     if handles:
-        fig.legend(list(handles.values()), list(handles), loc="outside right upper", frameon=False)
+        fig.legend(list(handles.values()), list(handles), loc="outside right center", frameon=False)
     return fig
 
 
