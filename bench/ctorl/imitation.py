@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import gymnasium as gym
@@ -126,9 +127,14 @@ class Reference:
     def last(self) -> int:
         return len(self.q) - 1
 
+    @cached_property
+    def _x_reached(self) -> np.ndarray:
+        """Running maximum of the trunk's block-relative x (computed once, read at every env step)."""
+        return np.maximum.accumulate(self.pos[:, 0])
+
     def index_at(self, x_rel: float) -> int:
         """Space clock: the first state whose running-maximum trunk x is >= ``x_rel`` (last + 1 past the end)."""
-        return int(np.searchsorted(np.maximum.accumulate(self.pos[:, 0]), x_rel, side="left"))
+        return int(np.searchsorted(self._x_reached, x_rel, side="left"))
 
 
 # ----------------------------------------------------------------------------- state features

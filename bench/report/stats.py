@@ -206,12 +206,12 @@ def per_task(scores, reps: int = 2000, seed: int = 0):
     import pandas as pd
 
     rows, pairs = [], []
+    i_mean, i_iqm = M.AGGREGATE_METRICS.index("mean"), M.AGGREGATE_METRICS.index("iqm")
     for env, g in scores.groupby("env", sort=True):
         mats = {a: gg.sort_values("seed")["score"].to_numpy(dtype=float)[:, None]
                 for a, gg in g.groupby("algo", sort=True)}
         for a, m in mats.items():
             point, ci = _interval(m, M.aggregates, reps, seed)
-            i_mean, i_iqm = M.AGGREGATE_METRICS.index("mean"), M.AGGREGATE_METRICS.index("iqm")
             rows.append(dict(env=env, algo=a, n_runs=m.shape[0], mean=point[i_mean], lower=ci[0, i_mean],
                              upper=ci[1, i_mean], iqm=point[i_iqm], iqm_lower=ci[0, i_iqm],
                              iqm_upper=ci[1, i_iqm], min=float(m.min()), max=float(m.max())))
