@@ -45,7 +45,9 @@ def add_parser(subparsers) -> None:
                    help="journal file path, or an RDB URL such as postgresql://user@127.0.0.1:5432/db "
                         "(default: <output root>/studies/bench.journal)")
     p.add_argument("--study-name", default=None, help="study name (default: <algo>-<env>)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes on this machine (1 torch thread each)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes on this machine (1 torch thread each); also the "
+                   "final test's seeds trained at a time")
     p.add_argument("--pruner", default="median", choices=["median", "halving", "none"],
                    help="median: MedianPruner(5 start-up trials, no pruning before 1/4 of the budget); "
                         "halving: SuccessiveHalvingPruner(min resource 1/9 of the budget, factor 3)")
@@ -76,7 +78,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--tables", action="store_true",
                    help="write --env's Tables 1 and 2 from every study of that env in --storage into --out")
     p.add_argument("--final-test", action="store_true",
-                   help="after tuning, retrain the best configuration on fresh seeds and test it (Table 2)")
+                   help="after tuning, retrain the best configuration on fresh seeds and test it (Table 2); "
+                        "a rerun reuses complete final runs and resumes interrupted ones")
     p.add_argument("--final-seeds", type=int, default=3,
                    help="fresh seeds of the final test, after the tuning seeds (default 3)")
     p.add_argument("--final-timesteps", type=int, default=None, help="budget of the final retraining "
@@ -272,7 +275,7 @@ def run(args) -> int:
         from bench.tune.final import describe_final, final_test, fresh_seeds
 
         final_test(study, folder / "best.yaml", settings.out, args.final_timesteps or args.timesteps,
-                   fresh_seeds(settings.seeds, args.final_seeds), args.test_episodes, folder)
+                   fresh_seeds(settings.seeds, args.final_seeds), args.test_episodes, folder, workers=args.workers)
         from bench.tune.final import FINAL_ATTR
 
         print(f"final test: {describe_final(best.value, study.user_attrs[FINAL_ATTR])}")

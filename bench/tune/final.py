@@ -10,6 +10,7 @@ per-env tables can be rebuilt from the storage alone.
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -28,30 +29,120 @@ def fresh_seeds(tuning_seeds: list[int], n: int) -> list[int]:
     return list(range(start, start + n))
 
 
-def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[int], episodes: int,
-               report_folder: Path, train_fn=None):
-    """Train the best file for ``timesteps`` on each of ``seeds`` (one after the other, in this
-    process), run ``episodes`` deterministic test episodes of each final model, write
-    ``test_rewards.csv`` and record the summary in the study. Returns the episodes table."""
-    import pandas as pd
+def final_key(study, best_file: Path, timesteps: int) -> dict[str, Any]:
+    """What a final run folder must have been trained for to be resumed or reused: the study,
+    the best trial's number, the best file's hyperparameters (sha256 of their sorted JSON) and
+    the budget."""
+    import json
 
-    from bench.evaluate import evaluate_model_dir
+    import yaml
 
-    if train_fn is None:
-        from bench.train import train as train_fn
+    from bench.tune.report import best_trial
+
+    best = best_trial(study)
+    hp = (yaml.safe_load(Path(best_file).read_text()) or {}).get("hyperparams")
+    digest = hashlib.sha256(json.dumps(hp, sort_keys=True, default=str).encode()).hexdigest()
+    return {"study": study.study_name, "best_trial": None if best is None else best.number,
+            "hyperparams_sha256": digest, "timesteps": int(timesteps)}
+
+
+def _reusable(run_dir: Path, key: dict[str, Any]) -> bool:
+    """True when ``run_dir`` was trained for this ``key`` and can be resumed: complete, or
+    interrupted with a checkpoint to continue from.  Anything else is retrained from step 0."""
+    from bench.io import read_json
+
+    try:
+        m = read_json(run_dir / "manifest.json")
+    except (OSError, ValueError):
+        return False
+    if not isinstance(m, dict) or (m.get("tune") or {}).get("final_key") != key:
+        return False
+    return m.get("status") == "complete" or (run_dir / "checkpoints" / "model.zip").is_file()
+
+
+def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int) -> str:
+    """One final seed (in a worker process): train or resume ``spec`` into ``run_dir``, then its
+    test episodes into ``test_episodes.csv`` unless a complete run already has them."""
+    from bench.grid.cell import evaluate_cell
+    from bench.grid.state import evaluated_episodes
+    from bench.train import train
+
+    result = train(spec, run_dir=Path(run_dir), extra_manifest=extra)
+    if result.manifest.get("status") != "complete":
+        raise RuntimeError(f"{run_dir} ended {result.manifest.get('status')} at "
+                           f"{result.manifest.get('steps_done')} steps")
+    if evaluated_episodes(run_dir) != episodes:
+        evaluate_cell(Path(run_dir), episodes)
+    return run_dir
+
+
+def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[int], episodes: int) -> list:
+    """One :class:`bench.grid.pool.Job` per seed, running :func:`final_seed` (resume or retrain, as
+    :func:`_reusable` decides from the folder's manifest)."""
+    from bench.grid.pool import Job
+
     a = study.user_attrs
-    frames = []
+    key = final_key(study, best_file, timesteps)
+    extra = {"tune": {"study": study.study_name, "final": True, "final_key": key}}
+    # at the study's budget, evaluate where its trials did; at another, the env's default interval
+    # (a tenth of a 100k trial budget is 100 evaluations of a 1M retraining)
+    eval_freq = a.get("eval_freq") if int(timesteps) == int(a.get("timesteps") or -1) else None
+    jobs = []
     for seed in seeds:
+        run_dir = Path(out) / a["env"] / a["algo"] / f"tune-{study.study_name}" / "final" / f"seed{seed}"
+        reuse = _reusable(run_dir, key)
         spec = RunSpec(env=a["env"], algo=a["algo"], seed=seed, timesteps=timesteps,
                        preset=a.get("preset", "tuned"), hyperparams_file=best_file, out=out,
-                       eval_freq=a.get("eval_freq"), eval_episodes=a.get("eval_episodes"), force=True,
-                       progress=False, torch_threads=1)
-        run_dir = Path(out) / a["env"] / a["algo"] / f"tune-{study.study_name}" / "final" / f"seed{seed}"
-        result = train_fn(spec, run_dir=run_dir,
-                          extra_manifest={"tune": {"study": study.study_name, "final": True}})
-        df = evaluate_model_dir(result.run_dir, episodes)[["episode", "return", "length"]].reset_index(drop=True)
-        df.insert(0, "seed", seed)
-        df["run_dir"] = str(result.run_dir)
+                       eval_freq=eval_freq, eval_episodes=a.get("eval_episodes"),
+                       resume=reuse, force=not reuse, progress=False, torch_threads=1)
+        jobs.append(Job(seed, "bench.tune.final:final_seed", (spec, str(run_dir), extra, episodes)))
+    return jobs
+
+
+def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[int], episodes: int,
+               report_folder: Path, workers: int = 1):
+    """Train the best file for ``timesteps`` on each of ``seeds`` (``workers`` processes at a
+    time, one torch thread each), run ``episodes`` deterministic test episodes of each final
+    model, write ``test_rewards.csv`` and record the summary in the study. Returns the episodes table.
+
+    Rerunning is cheap and safe: a final run trained for the same study, best trial, best file
+    and budget is reused when complete (its ``test_episodes.csv`` too) and resumed from its
+    checkpoint when interrupted; one trained for anything else is retrained from step 0.  A seed
+    that fails (its worker died, it diverged) fails the command after the others have finished.
+    """
+    import pandas as pd
+
+    from bench.errors import UserError
+    from bench.grid.pool import run_jobs
+    from bench.grid.state import TEST_EPISODES
+
+    a = study.user_attrs
+    jobs = final_jobs(study, best_file, out, timesteps, seeds, episodes)
+    failed: dict[int, str] = {}
+
+    def done(job, ok, payload):
+        if not ok:
+            failed[job.key] = payload
+        print(f"final test seed {job.key}: {'ok' if ok else 'FAILED ' + payload}", flush=True)
+
+    if workers <= 1:  # in this process, one seed after the other
+        for job in jobs:
+            try:
+                done(job, True, final_seed(*job.args))
+            except UserError as exc:
+                done(job, False, f"error: {exc}")
+            except Exception as exc:  # noqa: BLE001 - reported per seed, the others go on
+                done(job, False, f"{type(exc).__name__}: {exc}")
+    else:
+        run_jobs(jobs, min(workers, len(jobs)), done)
+    if failed:
+        raise UserError("final test: " + "; ".join(f"seed {s} failed ({e})" for s, e in sorted(failed.items()))
+                        + "; rerun the same command to retry them (finished seeds are kept)")
+    frames = []
+    for job in jobs:
+        df = pd.read_csv(Path(job.args[1]) / TEST_EPISODES)[["episode", "return", "length"]]
+        df.insert(0, "seed", job.key)
+        df["run_dir"] = job.args[1]
         frames.append(df)
     df = pd.concat(frames, ignore_index=True)
     df.insert(0, "algo", a["algo"])

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -84,6 +86,65 @@ def test_rerun_continues_to_the_total_target(tmp_path, capsys):
     assert [t.number for t in study.trials] == [0, 1, 2]
     # the resumed sampler does not replay the first trials' random start-up points
     assert len({t.params["learning_rate"] for t in study.trials}) == 3
+
+
+def test_final_test_reuses_complete_seeds_resumes_interrupted_ones_and_retrains_on_a_new_budget(tmp_path, capsys):
+    import json
+
+    from bench.train import train
+    from bench.tune.final import final_jobs
+
+    args = tune_args(tmp_path, "a2c", 2, 200, "--final-test", "--final-seeds", "2", "--test-episodes", "2",
+                     eval_freq=100)
+    assert main(args) == 0
+    final = tmp_path / "results" / "Pendulum-v1" / "a2c" / "tune-a2c-Pendulum-v1" / "final"
+    report = tmp_path / "reports" / "a2c-Pendulum-v1"
+
+    def manifest(seed):
+        return json.loads((final / f"seed{seed}" / "manifest.json").read_text())
+
+    first = {s: manifest(s) for s in (1, 2)}
+    tests = pd.read_csv(report / "test_rewards.csv")
+    assert first[1]["tune"]["final_key"]["timesteps"] == 200 and first[1]["tune"]["final_key"]["best_trial"] in (0, 1)
+    capsys.readouterr()
+
+    # the same command again: both seeds are reused as they are, test episodes included
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert out.count("already complete at 200 steps") == 2
+    assert {s: manifest(s)["sessions"] for s in (1, 2)} == {s: first[s]["sessions"] for s in (1, 2)}
+    pd.testing.assert_frame_equal(pd.read_csv(report / "test_rewards.csv"), tests)
+
+    # seed 2 killed after its checkpoint at the first evaluation: the rerun resumes it from there
+    study = open_study(str(tmp_path / "s.journal"), "a2c-Pendulum-v1", None, None)
+    [job] = final_jobs(study, report / "best.yaml", tmp_path / "results", 200, [2], 2)
+    spec, run_dir, extra, _ = job.args
+    assert spec.resume and not spec.force  # complete and trained for this key
+
+    def boom(step, returns):
+        if step >= 200:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(replace(spec, resume=False, force=True), run_dir=Path(run_dir), on_eval=boom, extra_manifest=extra)
+    killed = manifest(2)
+    assert killed["status"] == "interrupted" and 0 < killed["checkpoint_steps"] < 200
+    assert main(args) == 0
+    resumed = manifest(2)
+    assert resumed["status"] == "complete" and resumed["steps_done"] == 200
+    assert [(x["status"], x["from_steps"]) for x in resumed["sessions"]] == [
+        ("interrupted", 0), ("complete", killed["checkpoint_steps"])]
+    assert manifest(1)["sessions"] == first[1]["sessions"]  # seed 1 untouched
+    assert pd.read_csv(report / "test_rewards.csv").groupby("seed").size().to_dict() == {1: 2, 2: 2}
+
+    # another budget is another final test: both seeds retrained from step 0, two at a time
+    capsys.readouterr()
+    assert main([*args, "--final-timesteps", "240", "--workers", "2"]) == 0
+    for s in (1, 2):
+        m = manifest(s)
+        assert m["steps_done"] == 240 and len(m["sessions"]) == 1 and m["tune"]["final_key"]["timesteps"] == 240
+    assert "final test seed 1: ok" in capsys.readouterr().out
+    assert study.user_attrs["final_test"]["timesteps"] == 240
 
 
 def test_report_only_and_final_test_on_fresh_seeds(tmp_path, capsys):
