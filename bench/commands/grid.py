@@ -44,6 +44,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--report", type=Path, default=None, help="tables (default <out>/tables)")
     p.add_argument("--retries", type=int, default=1, help="retries of a failed cell in one session (default 1)")
     p.add_argument("--status", action="store_true", help="print done / running / failed / left cells and exit")
+    p.add_argument("--tables", action="store_true",
+                   help="write the tables (to --report) of the cells complete so far and exit; trains "
+                        "nothing, safe while the grid runs")
     p.add_argument("--resume", action="store_true",
                    help="accepted for compatibility: the grid always resumes (complete cells are skipped)")
     p.add_argument("--force", action="store_true", help="retrain every cell from scratch")
@@ -92,9 +95,16 @@ def run(args) -> int:
         raise UserError("--resume and --force exclude each other: the grid resumes by default, --force retrains")
     grid = resolve_grid(args)
     out = args.out if args.out is not None else output_root() / "grid" / grid.name
+    if args.status and args.tables:
+        raise UserError("--status and --tables exclude each other: --status lists the cells, --tables writes "
+                        "the tables of the complete ones")
     if args.status:
         print("\n".join(status_lines(grid, out)))
         return 0
     report = args.report if args.report is not None else out / "tables"
+    if args.tables:
+        from bench.grid.run import interim_tables
+
+        return interim_tables(grid, out, report)
     return run_grid(grid, out, report, workers=args.workers, retries=args.retries, engine=args.engine,
                     address=args.address, force=args.force, allow_dirty=args.allow_dirty, quiet=args.quiet)

@@ -17,8 +17,9 @@ from typing import Any
 
 from bench.errors import UserError
 from bench.grid.spec import Grid, budget_note
-from bench.grid.state import (TEST_EPISODES, CellState, cell_state, driver_alive, evaluated_episodes,
-                              mark_failed, read_grid_manifest, this_driver, write_grid_manifest)
+from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_state, driver_alive,
+                              evaluated_episodes, mark_failed, read_grid_manifest, this_driver,
+                              write_grid_manifest)
 
 
 @dataclass
@@ -236,17 +237,40 @@ def handle_result(cell: Cell, ok: bool, payload: Any, retries: int, progress, fa
     return None
 
 
-def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: dict[str, str], say) -> int:
+def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
+    """``bench grid --tables``: the tables of the cells complete so far, written to ``report``;
+    trains and evaluates nothing, so it is safe beside a running grid.  Cells not complete
+    (or without their test episodes) are listed in ``skipped.csv`` with where they stand."""
+    from bench.io import ensure_writable_dir
+    from bench.train import run_dir_for
+
+    if read_grid_manifest(out) is None:
+        raise UserError(f"no grid has run in '{out}' yet (no {GRID_MANIFEST}); start it with the same "
+                        f"command without --tables, or pass the --out it ran with")
+    cells = plan(grid, out, alive=driver_alive(read_grid_manifest(out)), status_only=True)
+    pending = {}
+    for c in cells:
+        if c.state.status != "done":
+            pending[c.key] = f"not complete yet ({c.state.status}, {c.state.steps_done:,}/{c.budget:,} steps)"
+        elif grid.test_episodes and evaluated_episodes(run_dir_for(c.spec)) < grid.test_episodes:
+            pending[c.key] = "trained, test episodes not played yet"
+    ensure_writable_dir(report, "--report")
+    return _tables(grid, cells, out, report, {}, say, pending=pending)
+
+
+def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: dict[str, str], say,
+            pending: dict[str, str] | None = None) -> int:
     import pandas as pd
 
     from bench.tables import aggregate_table, write_tables
     from bench.train import run_dir_for
 
+    pending = pending or {}
     frames, skipped = [], []
     for c in cells:
         rd = run_dir_for(c.spec)
-        if c.key in failures:
-            skipped.append((str(rd), failures[c.key]))
+        if c.key in failures or c.key in pending:
+            skipped.append((str(rd), failures.get(c.key) or pending[c.key]))
             continue
         path = rd / TEST_EPISODES
         if grid.test_episodes and path.is_file():
@@ -273,8 +297,11 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     say(f"budget ({kind}); test return over {grid.test_episodes} episodes per model:")
     for line in notes:
         say(f"  {line}")
-    ok = len(cells) - len(failures)
+    ok = len(cells) - len(failures) - len(pending)
     say(f"\n{ok}/{len(cells)} cells complete; run folders in {out}/, tables in {report}/")
+    if pending:
+        say(f"{len(pending)} cell(s) not in these tables yet (in {report / 'skipped.csv'}): "
+            + "; ".join(f"{k} {v}" for k, v in pending.items()))
     if failures:
         say("failed cells: " + "; ".join(f"{k} ({v})" for k, v in failures.items()))
         return 1

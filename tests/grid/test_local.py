@@ -182,3 +182,35 @@ def test_allow_dirty_marks_the_grid_loudly(tmp_path, monkeypatch, capsys):
     assert gm["dirty"] is True and gm["git_commit"] == "abc123-dirty" and gm["driver"] is None
     assert gm["sessions"][0]["dirty"] is True and gm["sessions"][0]["finished"]
     assert gm["grid"]["envs"] == ["Pendulum-v1"] and gm["cells"]["Pendulum-v1/ppo/seed0"]["attempts"] == 1
+
+
+def test_tables_of_the_cells_complete_so_far_train_nothing(tmp_path, capsys):
+    import pandas as pd
+
+    from bench.cli import main
+
+    grid = from_dict({**_dump_dict(_tiny_grid(tmp_path)), "seeds": [0, 1, 2]}, name="t")
+    spec, out, report = _dump(tmp_path, grid), tmp_path / "out", tmp_path / "interim"
+    assert main(["grid", "--grid", spec, "--out", str(out), "--report", str(report), "--tables"]) == 2
+    assert f"no grid has run in '{out}' yet" in capsys.readouterr().err and not report.exists()
+    res = run_bench("grid", "--grid", spec, "--out", str(out), "--allow-dirty", "--workers", "1")
+    assert res.returncode == 0, res.stdout + res.stderr
+    seed0, seed1, seed2 = cells(out)
+    (seed1 / "test_episodes.csv").unlink()  # trained, not yet evaluated
+    m = manifest(seed2)
+    m.update(status="interrupted", steps_done=64)
+    (seed2 / "manifest.json").write_text(json.dumps(m))
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+
+    assert main(["grid", "--grid", spec, "--out", str(out), "--report", str(report), "--tables"]) == 0
+    printed = capsys.readouterr().out
+    episodes = pd.read_csv(report / "episodes.csv")
+    assert episodes["seed"].tolist() == [0] and episodes["return"].iloc[0] == pytest.approx(
+        pd.read_csv(seed0 / "test_episodes.csv")["return"].iloc[0])
+    skipped = dict(pd.read_csv(report / "skipped.csv").itertuples(index=False, name=None))
+    assert skipped == {str(seed1): "trained, test episodes not played yet",
+                       str(seed2): "not complete yet (interrupted, 64/128 steps)"}
+    assert "1/3 cells complete" in printed and "2 cell(s) not in these tables yet" in printed
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before  # nothing trained or rewritten
+    assert main(["grid", "--grid", spec, "--out", str(out), "--status", "--tables"]) == 2
+    assert "--status and --tables exclude each other" in capsys.readouterr().err
