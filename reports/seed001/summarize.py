@@ -86,8 +86,10 @@ def main(argv: list[str] | None = None) -> int:
               "algorithm's seeds, rliable).", ""]
     n_min = int(metrics["n_runs"].min()) if len(metrics) else 0
     if n_min < 5:
-        lines += [f"**Only {n_min} seeds per algorithm: below rliable's 5, these intervals are not reliable**; read "
-                  "the per-seed means above.", ""]
+        few = ", ".join(f"{r.algo} {int(r.n_runs)}" for r in metrics.itertuples() if r.n_runs < 5)
+        lines += [f"**Seeds per algorithm below rliable's 5 ({few}): these intervals are not reliable**, and a "
+                  "pair with one seed on a side only says how that seed compares; read the per-seed means above.",
+                  ""]
     order = " > ".join(metrics.sort_values("mean", ascending=False).algo)
     lines.append(f"* by mean: {order}")
     for x, y in zip(CLAIM, CLAIM[1:]):
