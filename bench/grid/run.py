@@ -244,10 +244,11 @@ def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
     from bench.io import ensure_writable_dir
     from bench.train import run_dir_for
 
-    if read_grid_manifest(out) is None:
+    manifest = read_grid_manifest(out)
+    if manifest is None:
         raise UserError(f"no grid has run in '{out}' yet (no {GRID_MANIFEST}); start it with the same "
                         f"command without --tables, or pass the --out it ran with")
-    cells = plan(grid, out, alive=driver_alive(read_grid_manifest(out)), status_only=True)
+    cells = plan(grid, out, alive=driver_alive(manifest), status_only=True)
     pending = {}
     for c in cells:
         if c.state.status != "done":
