@@ -35,13 +35,13 @@ def compare(base: pd.DataFrame, tuned: pd.DataFrame, reps: int = 2000) -> pd.Dat
     keys = ["env", "algo", "seed"]
     common = base[keys].merge(tuned[keys], on=keys)
     both = pd.concat([base.merge(common, on=keys), tuned.merge(common, on=keys)], ignore_index=True)
-    both["label"] = both["algo"] + "/" + both["preset"]
-    metrics, poi = per_task(both[["env", "seed", "score"]].assign(algo=both["label"]), reps=reps)
     rows = []
     for (env, algo), g in both.groupby(["env", "algo"], sort=True):
-        m = metrics[metrics.env == env].set_index("algo")
-        b, t = m.loc[f"{algo}/seed002"], m.loc[f"{algo}/tuned"]
-        word, p, lo, hi = pair_verdict(poi, f"{algo}/tuned", f"{algo}/seed002", env=env)
+        # one task, two "algorithms" (the presets): only the pair this table reports is bootstrapped
+        metrics, poi = per_task(g[["env", "seed", "score"]].assign(algo=g["preset"]), reps=reps)
+        m = metrics.set_index("algo")
+        b, t = m.loc["seed002"], m.loc["tuned"]
+        word, p, lo, hi = pair_verdict(poi, "tuned", "seed002", env=env)
         gb, gt = g[g.preset == "seed002"], g[g.preset == "tuned"]
         rows.append(dict(env=env, algo=algo, seeds=int(b.n_runs), base=b["mean"], base_lo=b.lower, base_hi=b.upper,
                          tuned=t["mean"], tuned_lo=t.lower, tuned_hi=t.upper, diff=t["mean"] - b["mean"],
