@@ -8,11 +8,14 @@ here) and writes reports/seed001/summary.md:
 * per algorithm: budget, seeds, each seed's mean test return, mean over seeds with its 95 % bootstrap
   interval (``tables/per_task_metrics.csv``), mean episode length, and the paper's value;
 * seed 001's ordering SAC > TD3 > PPO > A2C, pair by pair, with P(X > Y) over seeds
-  (``tables/per_task_improvement.csv``): a pair holds only when its interval lies above 0.5.
+  (``tables/per_task_improvement.csv``): a pair holds only when its interval lies above 0.5;
+* for every TPE study with a final test (``bench tune --final-test``, reports/seed001/tune.sh): its best
+  configuration retrained on fresh seeds, Table 2 again (tests 1-10), the best-of-N tuning objective
+  beside the retrained mean, P(tuned > preset) per algorithm and the ordering among the tuned ones.
 
 Usage, from the repository root:
     python reports/seed001/summarize.py [--runs results/seed001] [--grid reports/seed001/grid]
-        [--report reports/seed001/report]
+        [--report reports/seed001/report] [--tune reports/seed001/tune] [--tune-runs results/seed001-tune]
 """
 
 from __future__ import annotations
@@ -43,11 +46,75 @@ def pair_word(poi: pd.DataFrame, x: str, y: str) -> str:
     return f"{x} > {y}: {word} (P = {_ci(p, lo, hi, '{:.2f}')})"
 
 
+def _scores(eps: pd.DataFrame, label: str) -> pd.DataFrame:
+    """One score per run (mean return of its test episodes), labelled for a per_task comparison."""
+    g = eps.groupby("seed")["return"].mean().reset_index(name="score")
+    return g.assign(env=ENV, algo=label)
+
+
+def tune_section(tune: Path, runs: Path, preset_eps: pd.DataFrame) -> list[str]:
+    """Table 2 of the TPE studies' best configurations, retrained on fresh seeds; [] if none is tested."""
+    import yaml
+
+    from bench.report.stats import SMALL_N, pair_verdict, per_task
+
+    studies = {a: tune / f"{a}-{ENV}" for a in CLAIM if (tune / f"{a}-{ENV}" / "test_rewards.csv").is_file()}
+    if not studies:
+        return []
+    tests, rows, tuned_scores = {}, [], []
+    for a, d in studies.items():
+        best = yaml.safe_load((d / "best.yaml").read_text())
+        eps = pd.read_csv(d / "test_rewards.csv")
+        tests[a] = eps.groupby("episode")["return"].mean().to_numpy()
+        steps = sorted({json.loads((runs / ENV / a / f"tune-{a}-{ENV}" / "final" / f"seed{s}" / "manifest.json")
+                                   .read_text())["steps_done"] for s in sorted(eps.seed.unique())})
+        scores = pd.concat([_scores(eps, "tuned"), _scores(preset_eps[preset_eps.algo == a], "seed001")])
+        metrics, poi = per_task(scores)
+        m = metrics.set_index("algo")
+        v = pair_verdict(poi, "tuned", "seed001", env=ENV)
+        t = m.loc["tuned"]
+        b = m.loc["seed001"] if "seed001" in m.index else None
+        per_seed = eps.groupby("seed")["return"].mean()
+        rows.append(f"| {a} | {best['trial']} | {int(best['timesteps']):,} | {best['value']:.1f} | "
+                    f"{', '.join(f'{x:,}' for x in steps)} | "
+                    f"{' / '.join(f'{s}: {x:.1f}' for s, x in per_seed.items())} | {_ci(t['mean'], t.lower, t.upper)} | "
+                    f"{_ci(b['mean'], b.lower, b.upper) if b is not None else ''} | "
+                    f"{(_ci(v[1], v[2], v[3], '{:.2f}') + ' ' + v[0]) if v else ''} | {PAPER.get(a, '')} |")
+        tuned_scores.append(_scores(eps, a))
+    table = pd.DataFrame(tests, index=[f"Test-{i + 1}" for i in range(len(next(iter(tests.values()))))])
+    table.loc["Mean"] = table.mean()
+    table.loc["Seed 001 (paper), Mean"] = [PAPER.get(a, float("nan")) for a in table.columns]
+    lines = ["", "## The TPE studies' best configurations, retrained on fresh seeds", "",
+             f"From `{tune}` (`bench tune --final-test`: each study's best trial retrained at the preset grid's "
+             "budget on seeds the study never saw, then the same 10 test episodes). The tuning objective is the "
+             "best of N noisy trials at the reduced trial budget, so it is optimistically biased and measured at "
+             "another budget: the retrained mean is the number to quote.", "",
+             "### Table 2, tuned (each value the mean over the retrained seeds of test i)", "",
+             table.round(1).to_markdown(), "",
+             "### Tuned against preset `seed001` (independent seeds: tuned on the fresh seeds, preset on 0-2)", "",
+             "| algo | best trial | trial budget | tuning objective (best of N) | retrained budget | retrained mean "
+             "per seed | retrained mean [95% CI] | preset seed001 mean [95% CI] | P(tuned > preset) [95% CI] | paper |",
+             "|---|---|---|---|---|---|---|---|---|---|", *rows]
+    if len(studies) > 1:
+        metrics, poi = per_task(pd.concat(tuned_scores))
+        lines += ["", "### Seed 001's ordering among the tuned configurations", "",
+                  f"* by mean: {' > '.join(metrics.sort_values('mean', ascending=False).algo)}"]
+        lines += [f"* {pair_word(poi.assign(env=ENV), x, y)}" for x, y in zip(CLAIM, CLAIM[1:])
+                  if x in studies and y in studies]
+    n = min(len(s) for s in tuned_scores)
+    if n < SMALL_N:
+        lines += ["", f"With {n} retrained seeds per study these intervals carry rliable's small-n warning "
+                      f"(fewer than {SMALL_N} runs)."]
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=Path, default=Path("results/seed001"))
     ap.add_argument("--grid", type=Path, default=Path("reports/seed001/grid"))
     ap.add_argument("--report", type=Path, default=Path("reports/seed001/report"))
+    ap.add_argument("--tune", type=Path, default=Path("reports/seed001/tune"))
+    ap.add_argument("--tune-runs", type=Path, default=Path("results/seed001-tune"))
     ap.add_argument("--out", type=Path, default=HERE / "summary.md")
     args = ap.parse_args(argv)
 
@@ -94,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(f"* by mean: {order}")
     for x, y in zip(CLAIM, CLAIM[1:]):
         lines.append(f"* {pair_word(poi, x, y)}")
+    lines += tune_section(args.tune, args.tune_runs, eps)
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0
