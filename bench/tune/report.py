@@ -320,8 +320,13 @@ def test_table(studies: dict[str, Any]):
         means = list(f["seed_means"]) + [np.nan] * (n - len(f["seed_means"]))
         cols[algo.upper()] = means + [f["mean"], f["std"] if f["std"] is not None else np.nan,
                                       best.value if best is not None else np.nan]
-    index = [f"Test seed {i + 1} (mean of its test episodes)" for i in range(n)] + [
-        "Mean over seeds", "Std over seeds (ddof=1)", "Best tuning objective (best of N: optimistic)"]
+    seeds = {tuple(f["seeds"]) for f in finals.values()}
+    episodes = {f["episodes"] for f in finals.values()}
+    of = f"its {episodes.pop()} test episodes" if len(episodes) == 1 else "its test episodes"
+    # rows named by the retrained seed when every study used the same fresh seeds, else by position
+    rows = ([f"Seed {s} (mean of {of})" for s in seeds.pop()] if len(seeds) == 1 else
+            [f"Retrained run {i + 1} (mean of {of})" for i in range(n)])
+    index = rows + ["Mean over seeds", "Std over seeds (ddof=1)", "Best tuning objective (best of N: optimistic)"]
     df = pd.DataFrame(cols, index=index)
     df.index.name = "Test"
     return df

@@ -173,6 +173,7 @@ def test_report_only_and_final_test_on_fresh_seeds(tmp_path, capsys):
                  "--out", str(tmp_path / "tables")]) == 0
     t2 = pd.read_csv(tmp_path / "tables" / "table2_test_rewards.csv").set_index("Test")["A2C"]
     assert t2.iloc[:2].tolist() == pytest.approx(means.tolist(), rel=1e-5)
+    assert t2.index[:2].tolist() == ["Seed 1 (mean of its 3 test episodes)", "Seed 2 (mean of its 3 test episodes)"]
     assert t2["Mean over seeds"] == pytest.approx(means.mean(), rel=1e-5)
     assert t2["Std over seeds (ddof=1)"] == pytest.approx(means.std(ddof=1), rel=1e-5)
     assert t2["Best tuning objective (best of N: optimistic)"] == pytest.approx(best)

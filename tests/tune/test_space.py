@@ -147,3 +147,24 @@ def test_tune_figures_use_the_suite_style_and_say_what_they_show(tmp_path):
         assert fig.get_size_inches()[0] * fig.dpi >= MIN_WIDTH_PX - 1
         assert ax.get_title()
     assert "4 complete trials of 4" in plot_contour(study).get_title()
+
+
+def test_table2_rows_name_the_retrained_seeds_and_fall_back_to_positions():
+    from bench.tune.final import FINAL_ATTR
+    from bench.tune.report import test_table
+
+    def study(value, seeds, means):
+        st = optuna.create_study(direction="maximize")
+        st.add_trial(optuna.trial.create_trial(value=value, params={}, distributions={}))
+        st.set_user_attr(FINAL_ATTR, {"seeds": seeds, "seed_means": means, "episodes": 10, "timesteps": 100,
+                                      "mean": sum(means) / len(means), "std": None})
+        return st
+
+    same = test_table({"ppo": study(5.0, [2, 3], [1.0, 3.0]), "a2c": study(-1.0, [2, 3], [-2.0, -4.0])})
+    assert same.index[:2].tolist() == ["Seed 2 (mean of its 10 test episodes)", "Seed 3 (mean of its 10 test episodes)"]
+    assert same.loc["Mean over seeds"].tolist() == [2.0, -3.0]
+    assert same.loc["Best tuning objective (best of N: optimistic)"].tolist() == [5.0, -1.0]
+    mixed = test_table({"ppo": study(5.0, [2, 3], [1.0, 3.0]), "a2c": study(-1.0, [7], [-2.0])})
+    assert mixed.index[:2].tolist() == ["Retrained run 1 (mean of its 10 test episodes)",
+                                        "Retrained run 2 (mean of its 10 test episodes)"]
+    assert mixed["A2C"].isna().tolist()[:2] == [False, True]
