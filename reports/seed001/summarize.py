@@ -68,19 +68,18 @@ def tune_section(tune: Path, runs: Path, preset_eps: pd.DataFrame) -> list[str]:
         tests[a] = eps.groupby("episode")["return"].mean().to_numpy()
         steps = sorted({json.loads((runs / ENV / a / f"tune-{a}-{ENV}" / "final" / f"seed{s}" / "manifest.json")
                                    .read_text())["steps_done"] for s in sorted(eps.seed.unique())})
-        scores = pd.concat([_scores(eps, "tuned"), _scores(preset_eps[preset_eps.algo == a], "seed001")])
-        metrics, poi = per_task(scores)
+        tuned = _scores(eps, "tuned")
+        metrics, poi = per_task(pd.concat([tuned, _scores(preset_eps[preset_eps.algo == a], "seed001")]))
         m = metrics.set_index("algo")
         v = pair_verdict(poi, "tuned", "seed001", env=ENV)
         t = m.loc["tuned"]
         b = m.loc["seed001"] if "seed001" in m.index else None
-        per_seed = eps.groupby("seed")["return"].mean()
         rows.append(f"| {a} | {best['trial']} | {int(best['timesteps']):,} | {best['value']:.1f} | "
                     f"{', '.join(f'{x:,}' for x in steps)} | "
-                    f"{' / '.join(f'{s}: {x:.1f}' for s, x in per_seed.items())} | {_ci(t['mean'], t.lower, t.upper)} | "
+                    f"{' / '.join(f'{r.seed}: {r.score:.1f}' for r in tuned.itertuples())} | {_ci(t['mean'], t.lower, t.upper)} | "
                     f"{_ci(b['mean'], b.lower, b.upper) if b is not None else ''} | "
                     f"{(_ci(v[1], v[2], v[3], '{:.2f}') + ' ' + v[0]) if v else ''} | {PAPER.get(a, '')} |")
-        tuned_scores.append(_scores(eps, a))
+        tuned_scores.append(tuned.assign(algo=a))
     table = pd.DataFrame(tests, index=[f"Test-{i + 1}" for i in range(len(next(iter(tests.values()))))])
     table.loc["Mean"] = table.mean()
     table.loc["Seed 001 (paper), Mean"] = [PAPER.get(a, float("nan")) for a in table.columns]
@@ -99,7 +98,7 @@ def tune_section(tune: Path, runs: Path, preset_eps: pd.DataFrame) -> list[str]:
         metrics, poi = per_task(pd.concat(tuned_scores))
         lines += ["", "### Seed 001's ordering among the tuned configurations", "",
                   f"* by mean: {' > '.join(metrics.sort_values('mean', ascending=False).algo)}"]
-        lines += [f"* {pair_word(poi.assign(env=ENV), x, y)}" for x, y in zip(CLAIM, CLAIM[1:])
+        lines += [f"* {pair_word(poi, x, y)}" for x, y in zip(CLAIM, CLAIM[1:])
                   if x in studies and y in studies]
     n = min(len(s) for s in tuned_scores)
     if n < SMALL_N:
