@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 import warnings
 
 from bench import __version__
 from bench.errors import BenchWarning, UserError
+from bench.signals import terminate_as_interrupt
 
 COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record")
 
@@ -55,6 +57,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
 
 def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
+    with terminate_as_interrupt():  # `kill`, `timeout`, a scheduler's cancel: the same clean stop as Ctrl-C
+        return _run(argv)
+
+
+def _run(argv: list[str] | None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # name the subcommand whose --help lists the valid arguments
@@ -68,9 +75,10 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        terminated = str(exc) == f"signal {signal.SIGTERM.value}"
+        print("interrupted (SIGTERM)" if terminated else "interrupted", file=sys.stderr)
+        return 143 if terminated else 130  # the shell's 128 + signal number
 
 
 if __name__ == "__main__":  # pragma: no cover

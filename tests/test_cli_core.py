@@ -170,3 +170,21 @@ def test_learning_starts_warning_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["warning: --timesteps 50 <= learning_starts 100: sac will make no gradient step "
                    "(lower learning_starts with --set or raise --timesteps)"]
+
+
+def test_main_in_process_restores_the_callers_sigterm_handler():
+    """`bench.cli.main()` turns SIGTERM into a clean interrupt only while it runs: a Python program
+    that calls it (this test runner) gets its own handler back, so a later SIGTERM is its own."""
+    import signal
+
+    from bench.cli import main
+
+    def mine(signum, frame):  # pragma: no cover - never delivered
+        pass
+
+    previous = signal.signal(signal.SIGTERM, mine)
+    try:
+        assert main(["list"]) == 0
+        assert signal.getsignal(signal.SIGTERM) is mine
+    finally:
+        signal.signal(signal.SIGTERM, previous)

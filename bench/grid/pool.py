@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 from bench.errors import UserError
+from bench.signals import interrupt_once, stop_processes
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -55,16 +56,21 @@ class Job:
 
 
 def _child(target: str, args: tuple, conn) -> None:
+    interrupt_once()
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     try:
         module, _, name = target.partition(":")
         result = getattr(importlib.import_module(module), name)(*args)
-        conn.send(("ok", result))
+        message = ("ok", result)
     except UserError as exc:
-        conn.send(("error", f"error: {exc}"))
+        message = ("error", f"error: {exc}")
     except BaseException as exc:  # noqa: BLE001 - reported as this task's failure
-        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+        message = ("error", f"{type(exc).__name__}: {exc}")
+    try:
+        conn.send(message)
+    except OSError:  # the parent is gone (it stopped us): nobody to tell
+        pass
     finally:
         conn.close()
 
@@ -149,12 +155,8 @@ def run_jobs(jobs: list[Job], workers: int, on_done: Callable[[Job, bool, Any], 
                     pending.append(again)
             if on_tick:
                 on_tick([entry[0] for entry in alive.values()])
-    finally:
-        for job, proc, conn, _box in alive.values():
-            proc.join(timeout=10)
-            if proc.is_alive():
-                proc.terminate()
-                proc.join(timeout=5)
+    finally:  # only on an exception (Ctrl-C, SIGTERM): no worker is left training on its own
+        stop_processes([entry[1] for entry in alive.values()])
 
 
 # ----------------------------------------------------------------- bench train --seeds

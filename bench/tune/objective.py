@@ -48,6 +48,7 @@ import numpy as np
 
 from bench import __version__
 from bench.config import RunSpec
+from bench.signals import interrupt_once
 from bench.tune.space import Space, suggest
 from bench.tune.storage import worker_identity
 
@@ -202,13 +203,17 @@ def _info(result) -> dict[str, Any]:
 def _seed_process(conn) -> None:
     """A seed process of :class:`SeedPool`: train one seed per job, reporting each evaluation and
     waiting for the verdict; the next job reuses the process (SB3 reseeds everything per model)."""
+    interrupt_once()
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     from bench.train import train
 
     def on_eval(step: int, returns) -> bool:
-        conn.send(("eval", int(step), np.asarray(returns, dtype=float)))
-        return bool(conn.recv())
+        try:
+            conn.send(("eval", int(step), np.asarray(returns, dtype=float)))
+            return bool(conn.recv())
+        except (EOFError, OSError):  # the tune worker is gone (stopped): this run is interrupted, not failed
+            raise KeyboardInterrupt("the tune worker is gone") from None
 
     while True:
         try:

@@ -18,6 +18,7 @@ from typing import Any
 
 from bench import __version__
 from bench.errors import UserError
+from bench.signals import interrupt_once, stop_processes
 from bench.tune.objective import SURPLUS_ATTR, TrialError, TuneSettings, make_objective
 from bench.tune.space import Space
 from bench.tune.storage import describe, fail_dead_local_trials, has_heartbeat, open_storage
@@ -235,6 +236,7 @@ def run_worker(url: str | None, settings: TuneSettings, space: Space, n_trials: 
 
 
 def _worker_main(kwargs: dict[str, Any], queue) -> None:
+    interrupt_once()
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     try:
@@ -263,21 +265,25 @@ def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
     total: dict[str, int] = {}
     errors = []
     reported: set[int] = set()
-    while len(reported) < len(procs):
-        try:
-            w, done, err = queue.get(timeout=2.0)
-        except queue_mod.Empty:
-            for w, p in enumerate(procs):  # a worker killed hard never reports: do not wait for it
-                if w not in reported and not p.is_alive() and p.exitcode not in (0, None):
-                    reported.add(w)
-                    errors.append(f"worker {w} died (exit code {p.exitcode}); rerun the command to continue "
-                                  f"the study (its trial is retried)")
-            continue
-        reported.add(w)
-        if err:
-            errors.append(f"worker {w}: {err}")
-        for k, v in (done or {}).items():
-            total[k] = total.get(k, 0) + v
+    try:
+        while len(reported) < len(procs):
+            try:
+                w, done, err = queue.get(timeout=2.0)
+            except queue_mod.Empty:
+                for w, p in enumerate(procs):  # a worker killed hard never reports: do not wait for it
+                    if w not in reported and not p.is_alive() and p.exitcode not in (0, None):
+                        reported.add(w)
+                        errors.append(f"worker {w} died (exit code {p.exitcode}); rerun the command to continue "
+                                      f"the study (its trial is retried)")
+                continue
+            reported.add(w)
+            if err:
+                errors.append(f"worker {w}: {err}")
+            for k, v in (done or {}).items():
+                total[k] = total.get(k, 0) + v
+    except BaseException:  # Ctrl-C, SIGTERM: the workers stop with us (their trials end FAIL, retried)
+        stop_processes(procs)
+        raise
     for p in procs:
         p.join()
     if errors:

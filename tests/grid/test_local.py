@@ -14,7 +14,8 @@ from bench.grid.run import plan, status_lines
 from bench.grid.spec import from_dict
 from bench.grid.state import read_grid_manifest
 
-from .helpers import PPO_TINY, REPO, bench_cmd, cells, children, manifest, no_partial_files, run_bench, wait_for
+from .helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, children, descendants, manifest, no_partial_files,
+                      run_bench, wait_for)
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -29,9 +30,16 @@ def _grid_args(out, seeds="0-2", timesteps=STEPS, *extra):
 
 
 def _kill_one_worker(proc, out) -> int:
-    """SIGKILL a spawn worker of ``proc`` while it trains: the one holding a monitor.csv under
-    ``out`` open (SB3's Monitor keeps it open during training). No sleep: a fast machine that
-    finishes a cell before a fixed delay would otherwise leave nothing to kill."""
+    """SIGKILL a spawn worker of ``proc`` while it trains (see :func:`_training_worker`)."""
+    pid = _training_worker(proc, out)
+    os.kill(pid, signal.SIGKILL)
+    return pid
+
+
+def _training_worker(proc, out) -> int:
+    """A spawn worker of ``proc`` that is training: the one holding a monitor.csv under ``out``
+    open (SB3's Monitor keeps it open during training). No sleep: a fast machine that finishes a
+    cell before a fixed delay would otherwise leave nothing to find."""
     def training_worker():
         for pid in children(proc.pid):
             if "spawn_main" not in _cmd(pid):
@@ -44,9 +52,7 @@ def _kill_one_worker(proc, out) -> int:
                 return pid
         return None
 
-    pid = wait_for(training_worker, 120, "a spawn worker training a cell", step=0.02)
-    os.kill(pid, signal.SIGKILL)
-    return pid
+    return wait_for(training_worker, 120, "a spawn worker training a cell", step=0.02)
 
 
 def _cmd(pid):
@@ -81,6 +87,33 @@ def test_sigkilled_worker_fails_only_its_cell(tmp_path, retries):
         others = list(states.values())
     assert all(m["status"] == "complete" and m["steps_done"] == int(STEPS) for m in others)
     assert "Traceback" not in stderr and "BrokenProcessPool" not in stdout + stderr
+    assert not no_partial_files(out)
+
+
+def test_sigterm_stops_the_grid_and_every_worker(tmp_path):
+    """`kill PID` (SIGTERM, as `timeout` or a scheduler's cancel sends) stops the driver like Ctrl-C:
+    its workers stop with it instead of training on, orphaned; the cell that was training is marked
+    interrupted and the grid's manifest no longer names a live driver (bug: Python's default SIGTERM
+    skipped all clean-up)."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen(bench_cmd(*_grid_args(out, "0-1", "2000000")), cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    training = _training_worker(proc, out)
+    wait_for(lambda: any(manifest(rd)["status"] == "running" for rd in cells(out)), 120,
+             "a cell past its set-up (manifest written)")
+    workers = descendants(proc.pid)
+    assert training in workers
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=90)
+    assert proc.returncode == 143, stdout + stderr
+    assert stderr.strip().splitlines()[-1] == "interrupted (SIGTERM)", stderr
+    wait_for(lambda: not any(alive(pid) for pid in workers), 30, "every worker to end")
+    states = {rd.name: manifest(rd) for rd in cells(out)}  # a cell still in its set-up left no folder
+    assert states and all(m["status"] == "interrupted" for m in states.values()), states
+    assert all(m["steps_done"] < 2_000_000 and "session" not in m for m in states.values())
+    gm = json.loads((out / "grid.json").read_text())
+    assert gm["driver"] is None and "finished" in gm["sessions"][-1]
+    assert "Traceback" not in stderr, stderr
     assert not no_partial_files(out)
 
 

@@ -8,16 +8,19 @@ is a first start on an empty database, whatever the test order.
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import optuna
 import pytest
 
 from bench.tune.storage import open_storage
+from grid.helpers import alive, descendants, wait_for
 from tune_helpers import REPO, bench_cmd, run_bench, tune_args, unique_name
 
 
@@ -152,6 +155,41 @@ def test_sigkill_mid_trial_is_failed_and_retried(tmp_path, request, backend):
     for number, value in completed_before.items():  # no finished trial lost
         assert study.trials[number].state.name == "COMPLETE" and study.trials[number].value == value
     assert len(finished) == n
+
+
+def test_sigterm_stops_every_worker_and_seed_process(tmp_path):
+    """SIGTERM to `bench tune --workers 2` stops the study like Ctrl-C: both workers and their seed
+    processes end with it (before, they trained on, orphaned), the trials in flight end FAIL (so a
+    rerun retries them) and every seed run is closed: interrupted (the one that was training, or
+    whose worker went away), or stopped by its worker; none is left running or failed."""
+    url, name = str(tmp_path / "s.journal"), "sigterm"
+    args = tune_args(tmp_path, "ppo", 4, 400_000, "--study-name", name, "--workers", "2", "--seeds-per-trial", "2",
+                     "--pruner", "none", storage=url, eval_freq=400)
+    victim = _popen(args)
+
+    def both_training():
+        try:
+            trials = _study(url, name).trials
+        except KeyError:
+            return None
+        running = [t for t in trials if t.state.name == "RUNNING" and t.intermediate_values]
+        return running if len(running) == 2 else None
+
+    running = wait_for(both_training, 240, "two trials under way", step=0.5)
+    procs = descendants(victim.pid)
+    assert len([p for p in procs if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]) >= 6  # 2 x (1 + 2)
+    victim.send_signal(signal.SIGTERM)
+    output, _ = victim.communicate(timeout=120)
+    assert victim.returncode == 143, output
+    assert output.strip().splitlines()[-1] == "interrupted (SIGTERM)", output
+    wait_for(lambda: not any(alive(p) for p in procs), 30, "every worker and seed process to end")
+    study = _study(url, name)
+    for t in running:
+        assert study.trials[t.number].state.name == "FAIL"
+    seed_runs = sorted((tmp_path / "results").glob(f"Pendulum-v1/ppo/tune-{name}/trial*/seed*/manifest.json"))
+    statuses = {str(m.relative_to(tmp_path)): json.loads(m.read_text())["status"] for m in seed_runs}
+    assert len(statuses) == 4 and set(statuses.values()) <= {"interrupted", "stopped"}, statuses
+    assert "interrupted" in statuses.values(), statuses
 
 
 @pytest.mark.parametrize("ci, outcome, message", [
