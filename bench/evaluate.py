@@ -397,14 +397,18 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("spawn"),
                                      initializer=_init_worker) as pool:
                 futures = {pool.submit(_evaluate_one, *job): i for i, job in enumerate(jobs)}
-                for fut in as_completed(futures):
-                    i = futures[fut]
-                    try:
-                        results[i] = fut.result()
-                    except Exception as exc:  # noqa: BLE001 - a dead worker skips its run, not the others
-                        results[i] = {"run_dir": jobs[i][0], "rows": [], "manifest": None,
-                                      "reason": f"evaluation worker died ({type(exc).__name__}: {exc})"}
-                    bar.line(_describe(results[i]))
+                try:
+                    for fut in as_completed(futures):
+                        i = futures[fut]
+                        try:
+                            results[i] = fut.result()
+                        except Exception as exc:  # noqa: BLE001 - a dead worker skips its run, not the others
+                            results[i] = {"run_dir": jobs[i][0], "rows": [], "manifest": None,
+                                          "reason": f"evaluation worker died ({type(exc).__name__}: {exc})"}
+                        bar.line(_describe(results[i]))
+                except BaseException:  # Ctrl-C, SIGTERM: finish the runs in hand, start no other
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise
     finally:
         bar.close()
 
