@@ -252,15 +252,15 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
         write_manifest("running", steps, checkpoint_steps=steps)
 
     rows: list[dict] = []
-    if resume and (run_dir / "eval.csv").is_file():
-        prev = pd.read_csv(run_dir / "eval.csv")
-        rows = prev[prev["timesteps"] <= start_steps].to_dict("records")
     hook = OnEvalHook(on_eval) if on_eval is not None else None
-    evaluation = PeriodicEvaluation(eval_env, run_dir, eval_freq, eval_episodes, spec.seed + EVAL_SEED_OFFSET,
-                                    rows, callback_after_eval=hook)
-    checkpoints = RolloutCheckpoint(checkpoint, checkpoint_freq, 60.0 * spec.checkpoint_minutes, start_steps)
-    callbacks = _callback_list([evaluation, checkpoints])
-    try:
+    try:  # from the manifest's first write on, an interrupt (Ctrl-C, SIGTERM) is recorded in it
+        if resume and (run_dir / "eval.csv").is_file():
+            prev = pd.read_csv(run_dir / "eval.csv")
+            rows = prev[prev["timesteps"] <= start_steps].to_dict("records")
+        evaluation = PeriodicEvaluation(eval_env, run_dir, eval_freq, eval_episodes, spec.seed + EVAL_SEED_OFFSET,
+                                        rows, callback_after_eval=hook)
+        checkpoints = RolloutCheckpoint(checkpoint, checkpoint_freq, 60.0 * spec.checkpoint_minutes, start_steps)
+        callbacks = _callback_list([evaluation, checkpoints])
         model.learn(total_timesteps=spec.timesteps - start_steps, callback=callbacks,
                     reset_num_timesteps=not resume, progress_bar=spec.progress)
         stopped = hook is not None and hook.stopped

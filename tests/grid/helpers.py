@@ -55,6 +55,19 @@ def alive(pid: int) -> bool:
         return False
 
 
+def kill_all(pids) -> None:
+    """SIGKILL whatever of ``pids`` is still alive: a test that fails must not leave workers
+    training (the bug the SIGTERM tests guard against would otherwise eat the suite's CPU)."""
+    import signal
+
+    for pid in pids:
+        if alive(pid):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+
+
 def cmdline(pid: int) -> str:
     try:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")

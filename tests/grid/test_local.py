@@ -14,8 +14,8 @@ from bench.grid.run import plan, status_lines
 from bench.grid.spec import from_dict
 from bench.grid.state import read_grid_manifest
 
-from .helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, children, descendants, manifest, no_partial_files,
-                      run_bench, wait_for)
+from .helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, children, descendants, kill_all, manifest,
+                      no_partial_files, run_bench, wait_for)
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -98,23 +98,34 @@ def test_sigterm_stops_the_grid_and_every_worker(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen(bench_cmd(*_grid_args(out, "0-1", "2000000")), cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    training = _training_worker(proc, out)
-    wait_for(lambda: any(manifest(rd)["status"] == "running" for rd in cells(out)), 120,
-             "a cell past its set-up (manifest written)")
-    workers = descendants(proc.pid)
-    assert training in workers
-    proc.send_signal(signal.SIGTERM)
-    stdout, stderr = proc.communicate(timeout=90)
-    assert proc.returncode == 143, stdout + stderr
-    assert stderr.strip().splitlines()[-1] == "interrupted (SIGTERM)", stderr
-    wait_for(lambda: not any(alive(pid) for pid in workers), 30, "every worker to end")
-    states = {rd.name: manifest(rd) for rd in cells(out)}  # a cell still in its set-up left no folder
-    assert states and all(m["status"] == "interrupted" for m in states.values()), states
+    workers = []
+    try:
+        training = _training_worker(proc, out)
+        learning = wait_for(lambda: [rd for rd in cells(out) if _episodes_done(rd)], 120,
+                            "a cell with a finished episode (inside model.learn)")[0]
+        workers = descendants(proc.pid)
+        assert training in workers
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=90)
+        assert proc.returncode == 143, stdout + stderr
+        assert stderr.strip().splitlines()[-1] == "interrupted (SIGTERM)", stderr
+        wait_for(lambda: not any(alive(pid) for pid in workers), 30, "every worker to end")
+    finally:
+        kill_all([proc.pid, *workers, *descendants(proc.pid)])
+    states = {rd.name: manifest(rd) for rd in cells(out)}  # a cell still in its set-up left no manifest
+    assert learning.name in states and all(m["status"] == "interrupted" for m in states.values()), states
     assert all(m["steps_done"] < 2_000_000 and "session" not in m for m in states.values())
     gm = json.loads((out / "grid.json").read_text())
     assert gm["driver"] is None and "finished" in gm["sessions"][-1]
     assert "Traceback" not in stderr, stderr
     assert not no_partial_files(out)
+
+
+def _episodes_done(run_dir: Path) -> int:
+    try:  # monitor.csv: a JSON comment line, the header, then one line per finished episode
+        return max(0, len((run_dir / "monitor.csv").read_text().splitlines()) - 2)
+    except OSError:
+        return 0
 
 
 def test_train_seeds_dead_worker(tmp_path):

@@ -20,7 +20,7 @@ import optuna
 import pytest
 
 from bench.tune.storage import open_storage
-from grid.helpers import alive, descendants, wait_for
+from grid.helpers import alive, descendants, kill_all, wait_for
 from tune_helpers import REPO, bench_cmd, run_bench, tune_args, unique_name
 
 
@@ -175,14 +175,18 @@ def test_sigterm_stops_every_worker_and_seed_process(tmp_path):
         running = [t for t in trials if t.state.name == "RUNNING" and t.intermediate_values]
         return running if len(running) == 2 else None
 
-    running = wait_for(both_training, 240, "two trials under way", step=0.5)
-    procs = descendants(victim.pid)
-    assert len([p for p in procs if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]) >= 6  # 2 x (1 + 2)
-    victim.send_signal(signal.SIGTERM)
-    output, _ = victim.communicate(timeout=120)
-    assert victim.returncode == 143, output
-    assert output.strip().splitlines()[-1] == "interrupted (SIGTERM)", output
-    wait_for(lambda: not any(alive(p) for p in procs), 30, "every worker and seed process to end")
+    procs = []
+    try:
+        running = wait_for(both_training, 240, "two trials under way", step=0.5)
+        procs = descendants(victim.pid)
+        assert len([p for p in procs if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]) >= 6  # 2 x (1+2)
+        victim.send_signal(signal.SIGTERM)
+        output, _ = victim.communicate(timeout=120)
+        assert victim.returncode == 143, output
+        assert output.strip().splitlines()[-1] == "interrupted (SIGTERM)", output
+        wait_for(lambda: not any(alive(p) for p in procs), 30, "every worker and seed process to end")
+    finally:
+        kill_all([victim.pid, *procs, *descendants(victim.pid)])
     study = _study(url, name)
     for t in running:
         assert study.trials[t.number].state.name == "FAIL"
