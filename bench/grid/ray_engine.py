@@ -10,10 +10,12 @@ cell.  Scheduling, retries and worker-death detection are Ray's.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import shutil
 import socket
+import sys
 import tarfile
 import tempfile
 from pathlib import Path
@@ -48,6 +50,28 @@ def _reachable(address: str, timeout: float = 3.0) -> None:
     except OSError as exc:
         raise UserError(f"no Ray cluster answers at '{address}' ({exc.strerror or exc}); start one with "
                         f"`ray start --head` or pass its address") from None
+
+
+@contextlib.contextmanager
+def _stderr_held():
+    """Hold back what is written to file descriptor 2 (Ray's C++ client logs each refused handshake
+    there, before Python sees the error) and pass it on only when the block succeeds: a refused
+    connection then ends in our one error line."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield
+        except BaseException:
+            os.dup2(saved, 2)
+            raise
+        else:
+            os.dup2(saved, 2)
+            held.seek(0)
+            os.write(2, held.read())
+        finally:
+            os.close(saved)
 
 
 def pack(folder: Path, skip: tuple[str, ...] = ("checkpoints",)) -> bytes:
@@ -115,8 +139,14 @@ class RayEngine:
         _reachable(address)
         self.address = address
         try:
-            self.ray.init(address=address, ignore_reinit_error=True, log_to_driver=False,
-                          include_dashboard=False, logging_level="ERROR")
+            with _stderr_held():
+                self.ray.init(address=address, ignore_reinit_error=True, log_to_driver=False,
+                              include_dashboard=False, logging_level="ERROR")
+        except getattr(self.ray.exceptions, "AuthenticationError", ()) as exc:
+            reason = str(exc).split(". To connect", 1)[0].strip().rstrip(".")
+            raise UserError(f"the Ray cluster at '{address}' did not accept this machine's authentication "
+                            f"token ({reason}): copy the output of `ray get-auth-token` on its head to "
+                            f"~/.ray/auth_token here, or point RAY_AUTH_TOKEN_PATH at a file holding it") from None
         except (ConnectionError, RuntimeError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise UserError(f"cannot connect to the Ray cluster at '{address}' ({first}); start one with "

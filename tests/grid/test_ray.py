@@ -7,6 +7,7 @@ Skipped with its reason when ray is not importable; under CI=true a missing ray 
 from __future__ import annotations
 
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -39,24 +40,43 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def head(tmp_path_factory):
-    """`ray start --head --num-cpus 2` on 127.0.0.1; its whole process group stopped at the end."""
+    """`ray start --head --num-cpus 2` on 127.0.0.1 with an authentication token (Ray >= 2.61 refuses
+    to start a head without one); RAY_AUTH_TOKEN_PATH names it for every bench run of the module. Its
+    whole process group is stopped at the end; a head that does not come up fails with its log."""
     port = _free_port()
     tmp = tmp_path_factory.mktemp("ray")
-    proc = subprocess.Popen(["ray", "start", "--head", "--block", "--num-cpus", "2", "--port", str(port),
-                             "--node-ip-address", "127.0.0.1", "--include-dashboard=false",
-                             "--disable-usage-stats", f"--temp-dir={tmp}"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    address = f"127.0.0.1:{port}"
-    try:
-        wait_for(lambda: _answers(port), 90, "the Ray head")
-        time.sleep(2)
-        yield address
-    finally:
-        os.killpg(proc.pid, signal.SIGTERM)
+    token = tmp / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    log = tmp / "head.log"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("RAY_AUTH_TOKEN_PATH", str(token))
+        with open(log, "wb") as sink:
+            proc = subprocess.Popen(["ray", "start", "--head", "--block", "--num-cpus", "2", "--port", str(port),
+                                     "--node-ip-address", "127.0.0.1", "--include-dashboard=false",
+                                     "--disable-usage-stats", f"--temp-dir={tmp}"],
+                                    stdout=sink, stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            try:
+                wait_for(lambda: proc.poll() is not None or _answers(port), 90, "the Ray head")
+            except AssertionError:
+                raise AssertionError(f"the Ray head did not answer within 90 s:\n{log.read_text()[-3000:]}") from None
+            assert proc.poll() is None, f"the Ray head exited with {proc.returncode}:\n{log.read_text()[-3000:]}"
+            time.sleep(2)
+            yield address_of(port)
+        finally:
+            try:
+                os.killpg(proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+
+
+def address_of(port: int) -> str:
+    return f"127.0.0.1:{port}"
 
 
 def _answers(port: int) -> bool:
@@ -164,3 +184,22 @@ def test_without_ray_the_error_says_how_to_install(tmp_path, monkeypatch, capsys
     err = capsys.readouterr().err
     assert err == 'error: --engine ray needs Ray, which is not installed; install it with pip install -e ".[ray]" ' \
                   "(or pip install ray), or use --engine local\n"
+
+
+@pytest.mark.skipif(not HAVE_RAY or tuple(int(x) for x in __import__("ray").__version__.split(".")[:2]) < (2, 61),
+                    reason="Ray < 2.61 starts heads without token authentication")
+@pytest.mark.parametrize("token", ["missing", "wrong"])
+def test_a_cluster_that_wants_another_token_fails_in_one_line(head, tmp_path, token):
+    path = tmp_path / "auth_token"
+    if token == "wrong":
+        path.write_text(secrets.token_hex(32))
+    t0 = time.monotonic()
+    res = run_bench(*_smoke(tmp_path / "o", "--engine", "ray", "--address", head),
+                    env={"RAY_AUTH_TOKEN_PATH": str(path), "HOME": str(tmp_path)})
+    assert res.returncode == 2, res.stdout + res.stderr
+    [line] = res.stderr.splitlines()
+    assert line.startswith(f"error: the Ray cluster at '{head}' did not accept this machine's authentication token (")
+    assert line.endswith("): copy the output of `ray get-auth-token` on its head to ~/.ray/auth_token here, "
+                         "or point RAY_AUTH_TOKEN_PATH at a file holding it")
+    assert (str(path) in line) == (token == "missing")  # Ray names the file it could not read
+    assert time.monotonic() - t0 < 60 and not (tmp_path / "o").exists()
