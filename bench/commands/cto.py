@@ -130,6 +130,9 @@ def _replay(path: Path, task: str) -> int:
         good = rep["states_match"] and rep["is_success"] == bool(st["is_success"])
         ok &= good
         print(f"stage {k} h {st['height']:.2f}: stored success {st['is_success']}, replayed success "
-              f"{rep['is_success']}, states identical {rep['states_match']}{'' if good else '  MISMATCH'}")
+              f"{rep['is_success']}, states identical {rep['states_match']}"
+              f"{'' if good else '  MISMATCH (largest qpos difference %.3g)' % rep['max_state_error']}")
     env.close()
+    if not ok and buf.version_note():
+        print(buf.version_note())
     return 0 if ok else 1

@@ -22,7 +22,8 @@ with NaN after that.
   ``first_success_step``, ``first_success_time_s``, ``min_up_z`` and ``min_up_z_until_success``
   (lowest trunk up-vector z over the trajectory / until the first success; the env terminates
   below 0.3), ``max_trunk_z``, ``terminated``), ``parametrisation``, ``objective`` (its formula),
-  ``npz_sha256``.
+  ``npz_sha256``, ``mujoco`` (the MuJoCo version that simulated it; buffers written before this key
+  existed take it from the run's ``manifest.json`` beside them).
 
 The optimiser does not penalise a termination *after* success (success is latched, as in the
 env), so many stored trajectories clear the block and then fall; ``first_success_step`` marks
@@ -31,7 +32,9 @@ where the useful part ends: imitate ``[0, first_success_step]`` (plus a few step
 Replay: ``gym.make(env_id, **env_kwargs)``, ``env.reset(seed=reset_seed,
 options=stages[k]["reset_options"])``, then ``env.step(actions[k, t])`` for
 t < length[k] reproduces ``qpos[k, :L+1]`` bit for bit and ends with
-``info["is_success"] == is_success[k]`` (see :meth:`Buffer.replay`).
+``info["is_success"] == is_success[k]`` (see :meth:`Buffer.replay`) under the MuJoCo version that
+recorded it; another MuJoCo release may change the last bits of a step (4.1.0 does for the committed
+buffers), and :meth:`Buffer.version_note` then says so.
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ ARRAYS = ("qpos", "qvel", "obs", "actions", "rewards", "params", "height", "x", 
 class Buffer:
     manifest: dict
     arrays: dict
+    recorded_mujoco: str | None = None  # the MuJoCo version that simulated the trajectories, if known
 
     @property
     def task(self) -> str:
@@ -109,8 +113,21 @@ class Buffer:
         finally:
             if own:
                 env.close()
-        same = out["qpos"].shape == tr["qpos"].shape and bool(np.array_equal(out["qpos"], tr["qpos"]))
-        return {**out, "states_match": same}
+        shaped = out["qpos"].shape == tr["qpos"].shape
+        same = shaped and bool(np.array_equal(out["qpos"], tr["qpos"]))
+        err = float(np.max(np.abs(out["qpos"] - tr["qpos"]))) if shaped else float("inf")
+        return {**out, "states_match": same, "max_state_error": err}
+
+    def version_note(self) -> str:
+        """'' when this MuJoCo is the one that recorded the buffer (or that is unknown); otherwise one
+        sentence naming both versions and how to replay bit for bit."""
+        import mujoco
+
+        if self.recorded_mujoco is None or self.recorded_mujoco == mujoco.__version__:
+            return ""
+        return (f"the buffer was recorded under MuJoCo {self.recorded_mujoco} and this machine has "
+                f"{mujoco.__version__}; states replay bit for bit only under the recording version "
+                f"(pip install mujoco=={self.recorded_mujoco})")
 
 
 def _sha256(b: bytes) -> str:
@@ -125,13 +142,16 @@ def save_buffer(path_npz: Path, manifest: dict, arrays: dict) -> None:
     missing = [k for k in ARRAYS if k not in arrays]
     if missing:
         raise ValueError(f"buffer arrays missing: {missing}")
+    import mujoco
+
     bio = io.BytesIO()
     np.savez_compressed(bio, **{k: np.asarray(arrays[k]) for k in ARRAYS})
     data = bio.getvalue()
     with atomic_path(path_npz) as tmp:
         tmp.write_bytes(data)
     atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": SCHEMA, "kind": "cto-buffer",
-                                                      "npz_sha256": _sha256(data)})
+                                                      "npz_sha256": _sha256(data),
+                                                      "mujoco": mujoco.__version__})
 
 
 def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
@@ -167,7 +187,15 @@ def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
     except (KeyError, ValueError, OSError, zipfile.BadZipFile) as exc:
         raise UserError(f"CTO buffer {npz} cannot be read ({type(exc).__name__}: {exc}); rerun `bench cto`") from None
     _validate(arrays, man, npz)
-    return Buffer(man, arrays)
+    return Buffer(man, arrays, recorded_mujoco=man.get("mujoco") or _run_mujoco(npz.parent))
+
+
+def _run_mujoco(folder: Path) -> str | None:
+    """The MuJoCo version in the run manifest beside a buffer (buffers of before the ``mujoco`` key)."""
+    try:
+        return json.loads((folder / "manifest.json").read_text())["versions"]["mujoco"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _validate(a: dict, man: dict, npz: Path) -> None:

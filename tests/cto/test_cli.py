@@ -136,6 +136,33 @@ def test_replay_command(tiny_run, capsys):
     assert "hurdle buffer" in out and out.count("states identical True") == 2 and "MISMATCH" not in out
 
 
+def test_replay_under_another_mujoco_names_both_versions(tiny_run, tmp_path, capsys):
+    """A buffer whose states differ from this MuJoCo's by 1e-9 in one coordinate: the stage is a
+    MISMATCH with its largest difference, and the last line names the recording MuJoCo."""
+    import json
+
+    import mujoco
+
+    from bench.cto.buffer import load_buffer, save_buffer
+
+    buf = load_buffer(tiny_run / "curricular", task="hurdle")
+    assert buf.recorded_mujoco == mujoco.__version__ and buf.version_note() == ""
+    arrays = {k: v.copy() for k, v in buf.arrays.items()}
+    arrays["qpos"][1, 3, 0] += 1e-9
+    d = tmp_path / "b"
+    d.mkdir()
+    keep = {k: v for k, v in buf.manifest.items() if k not in ("schema", "kind", "npz_sha256", "mujoco")}
+    save_buffer(d / "buffer.npz", keep, arrays)
+    man = json.loads((d / "buffer.json").read_text())
+    (d / "buffer.json").write_text(json.dumps({**man, "mujoco": "3.0.0"}))
+    assert main(["cto", "--task", "hurdle", "--replay", str(d)]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].endswith("states identical True")
+    assert lines[2].endswith("states identical False  MISMATCH (largest qpos difference 1e-09)")
+    assert lines[-1] == (f"the buffer was recorded under MuJoCo 3.0.0 and this machine has {mujoco.__version__}; "
+                         "states replay bit for bit only under the recording version (pip install mujoco==3.0.0)")
+
+
 @pytest.mark.parametrize("case, msg", [
     ("missing", "does not exist"),
     ("other-task", "is for task 'hurdle', not 'jump_up'"),

@@ -15,12 +15,13 @@ ROOT = Path(__file__).resolve().parents[2] / "results" / "cto"
 @pytest.mark.parametrize("run", ["curricular", "vanilla"])
 def test_committed_buffer_replays(task, run):
     buf = load_buffer(ROOT / task / run, task=task)
+    assert buf.recorded_mujoco == "4.0.1"  # from the run manifest beside it (the buffers predate the key)
     assert len(buf) == (9 if run == "curricular" else 1)
     assert np.isclose(buf.heights[-1], 0.4)
     env = buf.make_env()
     for k in range(len(buf)):
         rep = buf.replay(k, env=env)
-        assert rep["states_match"], (task, run, k)
+        assert rep["states_match"], (task, run, k, rep["max_state_error"], buf.version_note())
         assert rep["is_success"] == bool(buf.arrays["is_success"][k]), (task, run, k)
     env.close()
 
