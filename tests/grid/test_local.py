@@ -20,7 +20,7 @@ from .helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, children, descend
 pytestmark = pytest.mark.timeout(300)
 
 
-STEPS = "12288"  # a few seconds of training per cell: long enough to be killed mid-training
+STEPS = "4096"  # a few seconds of training per cell (5 s on a loaded 2-core machine): long enough to be killed mid-training
 
 
 def _grid_args(out, seeds="0-2", timesteps=STEPS, *extra):
