@@ -63,15 +63,11 @@ def _stderr_held():
         os.dup2(held.fileno(), 2)
         try:
             yield
-        except BaseException:
-            os.dup2(saved, 2)
-            raise
-        else:
-            os.dup2(saved, 2)
-            held.seek(0)
-            os.write(2, held.read())
         finally:
+            os.dup2(saved, 2)
             os.close(saved)
+        held.seek(0)
+        os.write(2, held.read())
 
 
 def pack(folder: Path, skip: tuple[str, ...] = ("checkpoints",)) -> bytes:

@@ -63,7 +63,7 @@ def head(tmp_path_factory):
                 raise AssertionError(f"the Ray head did not answer within 90 s:\n{log.read_text()[-3000:]}") from None
             assert proc.poll() is None, f"the Ray head exited with {proc.returncode}:\n{log.read_text()[-3000:]}"
             time.sleep(2)
-            yield address_of(port)
+            yield f"127.0.0.1:{port}"
         finally:
             try:
                 os.killpg(proc.pid, signal.SIGTERM)
@@ -73,10 +73,6 @@ def head(tmp_path_factory):
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
-
-
-def address_of(port: int) -> str:
-    return f"127.0.0.1:{port}"
 
 
 def _answers(port: int) -> bool:
