@@ -213,7 +213,7 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
         model, train_env, eval_env = _build(spec, env_entry, algo_entry, hp, run_dir, resume, start_steps)
     except BaseException as exc:
         if created is not None:
-            shutil.rmtree(created, ignore_errors=True)
+            _remove_created(run_dir, created)
         if isinstance(exc, (UserError, KeyboardInterrupt)):
             raise
         raise UserError(f"cannot build {spec.algo} on {spec.env}: {type(exc).__name__}: "
@@ -305,6 +305,21 @@ def _first_missing(path: Path) -> Path | None:
             break
         missing = p
     return missing
+
+
+def _remove_created(run_dir: Path, created: Path) -> None:
+    """Undo the folders a failed build made: ``run_dir`` itself, then each parent up to
+    ``created`` only while it is empty.  The parents are shared: another worker of the same
+    grid may have made its own run folder in them meanwhile (a sibling seed started at the
+    same moment), and that folder is not ours to delete."""
+    shutil.rmtree(run_dir, ignore_errors=True)
+    for parent in run_dir.parents:
+        if not parent.is_relative_to(created):
+            break
+        try:
+            parent.rmdir()  # only if empty
+        except OSError:
+            break
 
 
 def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], old: dict[str, Any] | None,

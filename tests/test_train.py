@@ -207,6 +207,27 @@ def test_model_that_fails_to_build_leaves_no_folder(tmp_path):
     assert not (tmp_path / "runs").exists()
 
 
+def test_failed_build_keeps_a_sibling_run_made_meanwhile(tmp_path, monkeypatch):
+    """Two seeds of a grid start together in a new --out: both find runs/ToyTarget-v0 missing.
+    When one's build fails (or is interrupted, as a SIGTERM during start-up does), it removes its
+    own folder and the parents only if they are empty: the other seed's run, made in the same
+    parents meanwhile, stays (bug: the whole runs/ tree was deleted, manifest and all)."""
+    import bench.train as train_mod
+
+    sibling = tmp_path / "runs" / "ToyTarget-v0" / "ppo" / "seed1"
+
+    def build_while_a_sibling_starts(*args, **kwargs):
+        sibling.mkdir(parents=True)
+        (sibling / "manifest.json").write_text('{"status": "running"}')
+        raise KeyboardInterrupt("signal 15")
+
+    monkeypatch.setattr(train_mod, "_build", build_while_a_sibling_starts)
+    with pytest.raises(KeyboardInterrupt):
+        train(_spec(tmp_path))
+    assert (sibling / "manifest.json").read_text() == '{"status": "running"}'
+    assert sorted(p.name for p in sibling.parent.iterdir()) == ["seed1"]  # seed0's folder is gone
+
+
 def test_checkpoint_freq_zero_turns_step_checkpoints_off(tmp_path):
     result = train(_spec(tmp_path, checkpoint_freq=0, checkpoint_minutes=0, eval_freq=0))
     assert result.manifest["status"] == "complete" and result.manifest["checkpoint_freq"] == 0
