@@ -50,7 +50,7 @@ from bench import __version__
 from bench.config import RunSpec
 from bench.signals import interrupt_once
 from bench.tune.space import Space, suggest
-from bench.tune.storage import worker_identity
+from bench.tune.storage import requeue_once, worker_identity
 
 
 class TrialError(Exception):
@@ -59,6 +59,22 @@ class TrialError(Exception):
 
 class SurplusTrial(TrialError):
     """The study's target was already covered by trials other workers started first."""
+
+
+class SeedProcessDied(TrialError):
+    """A seed's training process ended without a verdict: killed by a signal (``exitcode`` < 0:
+    an interrupted session, the out-of-memory killer) or exited without one."""
+
+    def __init__(self, seed: int, exitcode: int | None):
+        super().__init__(f"seed {seed}'s process died (exit code {exitcode})")
+        self.seed, self.exitcode = seed, exitcode
+
+    def __reduce__(self):
+        return type(self), (self.seed, self.exitcode)
+
+    @property
+    def by_signal(self) -> bool:
+        return self.exitcode is not None and self.exitcode < 0
 
 
 SURPLUS_ATTR = "surplus"
@@ -325,8 +341,8 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                 except (EOFError, BrokenPipeError, ConnectionResetError):
                     pool.healthy = False
                     proc.join(timeout=10)
-                    msg = ("error", None, f"seed {settings.seeds[i]}'s process died (exit code {proc.exitcode})",
-                           "")
+                    died = SeedProcessDied(settings.seeds[i], proc.exitcode)
+                    msg = ("error", pickle.dumps(died), str(died), "")
                 if msg[0] == "eval":
                     waiting[i] = lock.arrive(i, msg[1], msg[2])
                     continue
@@ -457,6 +473,10 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
             if isinstance(exc, KeyboardInterrupt):
                 raise exc
             trial.set_user_attr("fail_reason", _reason(exc))
+            if isinstance(exc, SeedProcessDied) and exc.by_signal:
+                requeued = requeue_once(trial, f"seed process killed by signal {-exc.exitcode}")
+                if requeued is not None:
+                    trial.set_user_attr("requeued", True)
             tb = getattr(exc, "remote_traceback", None) or "".join(traceback.format_exception(exc))
             trial.set_user_attr("traceback", tb[-4000:])
             raise TrialError(_reason(exc)) from exc

@@ -249,3 +249,24 @@ def fail_dead_local_trials(study) -> list[int]:
         study.enqueue_trial(t.params, user_attrs={RETRY_ATTR: t.number, "retry_of_original": retry_of},
                             skip_if_exists=False)
     return failed
+
+
+SIGNAL_RETRIES = 1
+"""How often a trial whose seed process was killed by a signal is re-queued with the same parameters."""
+
+
+def requeue_once(trial, why: str) -> int | None:
+    """Enqueue ``trial``'s parameters again (the trial itself still FAILs), unless a trial of the
+    same line was already re-queued for this reason ``SIGNAL_RETRIES`` times.  For a seed process
+    killed from outside (a session's end, the out-of-memory killer): like a dead worker, the kill
+    says nothing about the hyperparameters, so they get another try, not a silent hole in the
+    study; a second kill of the same settings (memory they really need) is left FAILED.
+    Returns how many signal retries the new trial carries, or None when none was queued."""
+    done = int(trial.user_attrs.get("signal_retries", 0))
+    if done >= SIGNAL_RETRIES:
+        return None
+    original = trial.user_attrs.get("retry_of_original", trial.number)
+    trial.study.enqueue_trial(trial.params, user_attrs={RETRY_ATTR: trial.number, "retry_of_original": original,
+                                                        "signal_retries": done + 1, "retry_reason": why},
+                              skip_if_exists=False)
+    return done + 1

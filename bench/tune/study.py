@@ -148,8 +148,9 @@ def trial_line(t, worker: int | None = None) -> str:
     wall = f"{t.duration.total_seconds():.1f} s" if t.duration else "-"
     why = t.user_attrs.get("prune_reason") or t.user_attrs.get("fail_reason") or ""
     who = f"[worker {worker}] " if worker is not None else ""
+    again = "; re-queued with the same parameters" if t.user_attrs.get("requeued") else ""
     return (f"{who}trial {t.number}: {value}, {t.user_attrs.get('steps', 0)} steps, {wall}"
-            + (f" ({why})" if why and state != "complete" else ""))
+            + (f" ({why}{again})" if why and state != "complete" else ""))
 
 
 class _OwnFailures:

@@ -62,3 +62,34 @@ def test_an_error_in_a_seed_process_comes_back_and_stops_its_siblings(tmp_path):
     assert "Traceback" in exc.remote_traceback
     assert infos[0]["status"] == "failed" and infos[1]["status"] == "not started"
     assert lock.history == []
+
+
+def test_a_seed_process_killed_mid_trial_comes_back_as_seed_process_died(tmp_path):
+    """SIGKILL of one seed's process (what the out-of-memory killer does): the trial's error says which
+    seed and which signal, so the objective can tell an outside kill from a bug (and re-queue it)."""
+    import os
+    import signal
+    import threading
+    import time
+
+    from bench.tune.objective import SeedPool, SeedProcessDied
+
+    settings = TuneSettings(algo="ppo", env="Pendulum-v1", timesteps=2_000_000, seeds=[0, 1], out=tmp_path,
+                            study_name="k", eval_freq=128, eval_episodes=1, base_hp={})
+    box = {}
+    runner = threading.Thread(target=lambda: box.update(result=run_seeds(settings, HP, 0, lambda step, v: False)))
+    runner.start()
+    deadline = time.monotonic() + 120
+    while not settings.trial_dir(0).joinpath("seed1", "eval.csv").is_file():  # seed 1 is in its lockstep turns
+        assert time.monotonic() < deadline and runner.is_alive(), box
+        time.sleep(0.05)
+    os.kill(SeedPool._current.procs[1].pid, signal.SIGKILL)
+    runner.join(timeout=120)
+    assert not runner.is_alive()
+    lock, infos, errors = box["result"]
+    assert [i for i, _ in errors] == [1]
+    exc = errors[0][1]
+    assert isinstance(exc, SeedProcessDied) and exc.by_signal and exc.exitcode == -9
+    assert str(exc) == "seed 1's process died (exit code -9)"
+    assert infos[1]["status"] == "failed" and infos[0]["steps_done"] < 2_000_000
+    assert SeedPool._current is None  # the broken pool was closed; the next trial starts a fresh one

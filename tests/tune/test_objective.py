@@ -108,6 +108,38 @@ def test_errors_fail_nan_prunes_and_the_study_goes_on(tmp_path):
     assert by[2].intermediate_values and max(by[2].intermediate_values) <= 200
 
 
+@pytest.mark.parametrize("exitcode, requeued", [(-15, True), (1, False)])
+def test_a_seed_process_killed_by_a_signal_is_requeued_once(tmp_path, exitcode, requeued):
+    """A seed process killed from outside (a session's end: -15, the OOM killer: -9) says nothing
+    about the hyperparameters: the trial FAILs and its parameters are queued again, once; a second
+    kill of the same settings stays FAILED.  A process that exits on its own (code 1) is not re-queued."""
+    from bench.tune.objective import SeedProcessDied
+
+    train = fake_train()
+    kill = {1, 2} if requeued else {1}
+
+    def dying(spec, *, run_dir=None, **kw):
+        trial = int(re.search(r"trial(\d+)", str(run_dir)).group(1))
+        if trial in kill and spec.seed == 1:
+            raise SeedProcessDied(1, exitcode)
+        return train(spec, run_dir=run_dir, **kw)
+
+    url, logs = str(tmp_path / "s.journal"), []
+    run_worker(url, settings(tmp_path, seeds=(0, 1)), load_space("ppo"), 3, "none", 0, train_fn=dying, log=logs.append)
+    by = {t.number: t for t in open_study(url, "s", None, None).trials}
+    assert by[1].state.name == "FAIL" and by[1].user_attrs["fail_reason"] == f"SeedProcessDied: seed 1's process died (exit code {exitcode})"
+    if requeued:
+        assert by[2].params == by[1].params and by[2].state.name == "FAIL"  # the retry, killed again
+        assert by[2].user_attrs["retried_from"] == 1 and by[2].user_attrs["signal_retries"] == 1
+        assert by[2].user_attrs["retry_reason"] == "seed process killed by signal 15"
+        assert by[3].params != by[1].params and by[3].state.name == "COMPLETE"  # not re-queued a second time
+        assert [m for m in logs if "re-queued" in m] == [m for m in logs if m.startswith("[worker 0] trial 1:")]
+    else:
+        assert by[2].params != by[1].params and "retried_from" not in by[2].user_attrs
+        assert not any("re-queued" in m for m in logs)
+    assert sorted(by) == [0, 1, 2, 3, 4][:len(by)] and counts(open_study(url, "s", None, None))["COMPLETE"] == 3
+
+
 def test_repeated_errors_stop_the_worker_with_one_line(tmp_path):
     train = fake_train(lambda trial, seed: "error")
     with pytest.raises(UserError, match=r"3 trials in a row raised errors \(last: RuntimeError: simulated bug"):
