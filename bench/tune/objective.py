@@ -474,8 +474,7 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
                 raise exc
             trial.set_user_attr("fail_reason", _reason(exc))
             if isinstance(exc, SeedProcessDied) and exc.by_signal:
-                requeued = requeue_once(trial, f"seed process killed by signal {-exc.exitcode}")
-                if requeued is not None:
+                if requeue_once(trial, f"seed process killed by signal {-exc.exitcode}"):
                     trial.set_user_attr("requeued", True)
             tb = getattr(exc, "remote_traceback", None) or "".join(traceback.format_exception(exc))
             trial.set_user_attr("traceback", tb[-4000:])

@@ -245,28 +245,30 @@ def fail_dead_local_trials(study) -> list[int]:
         except Exception:  # noqa: BLE001 - another worker failed it first
             continue
         failed.append(t.number)
-        retry_of = t.system_attrs.get("failed_trial", t.number)
-        study.enqueue_trial(t.params, user_attrs={RETRY_ATTR: t.number, "retry_of_original": retry_of},
-                            skip_if_exists=False)
+        _enqueue_retry(study, t.params, t.number, t.system_attrs.get("failed_trial", t.number))
     return failed
+
+
+def _enqueue_retry(study, params: dict, number: int, original: int, **attrs) -> None:
+    """Queue ``params`` again as a new trial that records which trial it retries."""
+    study.enqueue_trial(params, user_attrs={RETRY_ATTR: number, "retry_of_original": original, **attrs},
+                        skip_if_exists=False)
 
 
 SIGNAL_RETRIES = 1
 """How often a trial whose seed process was killed by a signal is re-queued with the same parameters."""
 
 
-def requeue_once(trial, why: str) -> int | None:
+def requeue_once(trial, why: str) -> bool:
     """Enqueue ``trial``'s parameters again (the trial itself still FAILs), unless a trial of the
     same line was already re-queued for this reason ``SIGNAL_RETRIES`` times.  For a seed process
     killed from outside (a session's end, the out-of-memory killer): like a dead worker, the kill
     says nothing about the hyperparameters, so they get another try, not a silent hole in the
     study; a second kill of the same settings (memory they really need) is left FAILED.
-    Returns how many signal retries the new trial carries, or None when none was queued."""
+    Returns whether a retry was queued."""
     done = int(trial.user_attrs.get("signal_retries", 0))
     if done >= SIGNAL_RETRIES:
-        return None
-    original = trial.user_attrs.get("retry_of_original", trial.number)
-    trial.study.enqueue_trial(trial.params, user_attrs={RETRY_ATTR: trial.number, "retry_of_original": original,
-                                                        "signal_retries": done + 1, "retry_reason": why},
-                              skip_if_exists=False)
-    return done + 1
+        return False
+    _enqueue_retry(trial.study, trial.params, trial.number, trial.user_attrs.get("retry_of_original", trial.number),
+                   signal_retries=done + 1, retry_reason=why)
+    return True

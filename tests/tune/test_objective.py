@@ -137,7 +137,7 @@ def test_a_seed_process_killed_by_a_signal_is_requeued_once(tmp_path, exitcode, 
     else:
         assert by[2].params != by[1].params and "retried_from" not in by[2].user_attrs
         assert not any("re-queued" in m for m in logs)
-    assert sorted(by) == [0, 1, 2, 3, 4][:len(by)] and counts(open_study(url, "s", None, None))["COMPLETE"] == 3
+    assert len(by) == (5 if requeued else 4) and counts(open_study(url, "s", None, None))["COMPLETE"] == 3
 
 
 def test_repeated_errors_stop_the_worker_with_one_line(tmp_path):
