@@ -69,12 +69,22 @@ def best_file_data(study, trial=None) -> dict[str, Any]:
     }
 
 
+def command_path(path: Path) -> str:
+    """``path`` as a reader of the committed file would type it: relative to the root of the
+    git work tree holding it (``.git`` is a folder in a clone, a file in a worktree), else as given."""
+    full = Path(path).resolve()
+    for root in full.parents:
+        if (root / ".git").exists():
+            return full.relative_to(root).as_posix()
+    return str(path)
+
+
 def write_best_file(study, path: Path) -> Path | None:
     if best_trial(study) is None:
         return None
     data = best_file_data(study)
     head = (f"# Best trial of Optuna study '{data['study']}' (bench tune). Train it with:\n"
-            f"#   bench train --algo {data['algo']} --env {data['env']} --hyperparams {path}\n"
+            f"#   bench train --algo {data['algo']} --env {data['env']} --hyperparams {command_path(path)}\n"
             f"# 'hyperparams' = preset '{data['preset']}' + the trial's fixed and sampled values.\n")
     atomic_write_text(path, head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
     return path

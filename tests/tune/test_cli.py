@@ -74,6 +74,19 @@ def test_report_files_tables_and_best_file_trains(tmp_path, capsys):
         assert manifest["hyperparams"][key] == pytest.approx(best["hyperparams"][key]), key
 
 
+def test_best_file_names_itself_as_a_reader_of_the_repository_types_it(tmp_path):
+    from bench.tune.report import command_path
+
+    clone, worktree = tmp_path / "clone", tmp_path / "wt"
+    (clone / ".git").mkdir(parents=True)
+    worktree.mkdir()
+    (worktree / ".git").write_text("gitdir: /elsewhere/.git/worktrees/wt\n")  # a git worktree's .git is a file
+    assert command_path(clone / "reports" / "seed001" / "tune" / "best.yaml") == "reports/seed001/tune/best.yaml"
+    assert command_path(worktree / "reports" / "x" / ".." / "best.yaml") == "reports/best.yaml"
+    outside = tmp_path / "loose" / "best.yaml"
+    assert command_path(outside) == str(outside)  # no work tree above it: the path as given
+
+
 def test_rerun_continues_to_the_total_target(tmp_path, capsys):
     assert main(tune_args(tmp_path, "a2c", 2, 200, eval_freq=100)) == 0
     assert main(tune_args(tmp_path, "a2c", 3, 200, eval_freq=100)) == 0
