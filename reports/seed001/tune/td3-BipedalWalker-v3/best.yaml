@@ -1,5 +1,5 @@
 # Best trial of Optuna study 'td3-BipedalWalker-v3' (bench tune). Train it with:
-#   bench train --algo td3 --env BipedalWalker-v3 --hyperparams /work/main/reports/seed001/tune/td3-BipedalWalker-v3/best.yaml
+#   bench train --algo td3 --env BipedalWalker-v3 --hyperparams reports/seed001/tune/td3-BipedalWalker-v3/best.yaml
 # 'hyperparams' = preset 'seed001' + the trial's fixed and sampled values.
 study: td3-BipedalWalker-v3
 algo: td3
