@@ -45,12 +45,24 @@ def test_seed001_table_keeps_common_seeds_and_names_the_base_preset(script, tmp_
 
     text = out.read_text()
     assert text.startswith("# Preset `tuned` against preset `seed001`, same seeds")
-    assert "`python reports/compare_presets.py --seed 001`" in text
+    assert f"`python reports/compare_presets.py --seed 001 --base {base} --tuned {tuned} --out {out}`" in text
     assert "| seed001 mean [95% CI] | tuned mean [95% CI] | tuned - seed001 | P(tuned > seed001)" in text
     assert f"| {env} | ppo | 3 | 101.0 [100.0, 102.0] | 201.0 [200.0, 202.0] | +100.0 | 1.00 [1.00, 1.00] | holds " \
            "| 1600 / 1200 | 20.0 / 40.0 |" in text
     assert "seed002" not in text
     assert "With 2 seeds per side the bootstrap intervals are unreliable" in text
+
+
+def test_env_without_distance_shows_na_not_nan(script, tmp_path):
+    base, tuned = tmp_path / "base", tmp_path / "tuned"
+    env = "BipedalWalker-v3"  # its runs record no forward distance
+    write_scores(base, [(env, "td3", s, 300.0 + s, 800, float("nan")) for s in range(3)])
+    write_scores(tuned, [(env, "td3", s, -50.0 + s, 1600, float("nan")) for s in range(3)])
+    out = tmp_path / "compare.md"
+    assert script.main(["--seed", "001", "--base", str(base), "--tuned", str(tuned), "--out", str(out)]) == 0
+    row = next(line for line in out.read_text().splitlines() if line.startswith(f"| {env} | td3 |"))
+    assert row.endswith("| 0.00 [0.00, 0.00] | reversed | 800 / 1600 | n/a / n/a |")
+    assert "nan" not in row
 
 
 def test_missing_report_is_one_line_and_writes_nothing(script, tmp_path):
