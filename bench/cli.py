@@ -12,13 +12,14 @@ Adding a command = adding one module and one name to ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import signal
 import sys
 import warnings
 
 from bench import __version__
-from bench.errors import BenchWarning, UserError
+from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.signals import terminate_as_interrupt
 
 COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record")
@@ -27,7 +28,13 @@ COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf"
 class Parser(argparse.ArgumentParser):
     """argparse with the suite's error format: one ``error:`` line naming the
     command and pointing to its ``--help``, exit status 2 (no usage block).
-    Subparsers inherit the class, so every subcommand behaves the same."""
+    Subparsers inherit the class, so every subcommand behaves the same.  Abbreviated long
+    options are refused (``allow_abbrev=False``): a typo such as ``--timestep 5`` must never
+    silently become ``--timesteps 5``."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         print(f"error: {self.prog}: {message}; see `{self.prog} --help`", file=sys.stderr)
@@ -45,6 +52,20 @@ def build_parser() -> argparse.ArgumentParser:
         importlib.import_module(f"bench.commands.{name}").add_parser(sub)
     parser.commands = dict(sub.choices)
     return parser
+
+
+#: errors of a full or read-only disk: one line, exit 1 (not bad input, not a bug)
+_DISK_ERRORS = {errno.ENOSPC: "No space left on device", errno.EDQUOT: "Disk quota exceeded",
+                errno.EROFS: "Read-only file system"}
+
+
+def check_budgets(args) -> None:
+    """UserError for any parsed count above :data:`bench.config.BUDGET_LIMITS` (``--timesteps``,
+    ``--episodes``, ...: whichever options of those names the command has)."""
+    from bench.config import check_budget
+
+    for dest, value in vars(args).items():
+        check_budget(dest, value)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
@@ -71,10 +92,19 @@ def _run(argv: list[str] | None) -> int:
         parser.print_help()
         return 2
     try:
+        check_budgets(args)
         return int(args.func(args) or 0)
-    except UserError as exc:
+    except (UserError, CommandFailed) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return exc.exit_status
+    except OSError as exc:
+        if exc.errno not in _DISK_ERRORS:
+            raise
+        where = f" writing '{exc.filename}'" if exc.filename else ""
+        print(f"error: {exc.strerror or _DISK_ERRORS[exc.errno]}{where}; free space or choose another --out, "
+              f"then rerun (what was written before is kept: every file is replaced whole or not at all)",
+              file=sys.stderr)
+        return 1
     except KeyboardInterrupt as exc:
         terminated = str(exc) == f"signal {signal.SIGTERM.value}"
         print("interrupted (SIGTERM)" if terminated else "interrupted", file=sys.stderr)

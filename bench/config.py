@@ -90,6 +90,28 @@ RANGES: dict[str, Range] = {
 }
 
 
+#: Upper bounds of the command line's budgets and counts, by option (argparse dest) name: past
+#: them no machine finishes (10**12 steps are about three years at 10 000 steps/s), so such a
+#: value is a typo. bench.cli checks every parsed option of these names before a command runs.
+MAX_STEPS = 10**12
+MAX_EPISODES = 10**7
+BUDGET_LIMITS: dict[str, int] = {
+    "timesteps": MAX_STEPS, "final_timesteps": MAX_STEPS, "scaling_steps": MAX_STEPS,
+    "eval_freq": MAX_STEPS, "checkpoint_freq": MAX_STEPS,
+    "episodes": MAX_EPISODES, "eval_episodes": MAX_EPISODES, "test_episodes": MAX_EPISODES,
+    "trials": 10**6, "repeats": 10**4, "iterations": 10**7, "reps": 10**8, "fast_reps": 10**8,
+}
+
+
+def check_budget(name: str, value: Any) -> None:
+    """UserError when an integer option ``name`` exceeds :data:`BUDGET_LIMITS`."""
+    limit = BUDGET_LIMITS.get(name)
+    if limit is not None and isinstance(value, int) and not isinstance(value, bool) and value > limit:
+        flag = "--" + name.replace("_", "-")
+        raise UserError(f"{flag} {value} is past any machine's budget (at most {limit:,}); "
+                        f"pass a smaller {flag}")
+
+
 def check_range(key: str, value: Any, where: str) -> None:
     """Raise UserError when a numeric ``value`` of ``key`` is not finite or outside :data:`RANGES`."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):

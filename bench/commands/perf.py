@@ -22,22 +22,55 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
+def check(args) -> tuple[list[str], dict[str, int]]:
+    """Every input checked before anything is measured: (algorithms, steps per algorithm).
+
+    UserError for an unknown env or algorithm (or a pair the registry rules out), a malformed
+    or non-positive ``--steps``, ``--repeats``/``--workers``/``--scaling-steps`` below 1, and an
+    ``--out`` that cannot be written (a folder, or under a file or a read-only folder)."""
+    from bench.config import check_budget
+    from bench.errors import UserError
+    from bench.io import ensure_writable_dir
+    from bench.registry import get_algo, get_env
+
+    env = get_env(args.env)
+    algos = [get_algo(a.strip()).name for a in args.algos.split(",") if a.strip()]
+    if not algos:
+        raise UserError("--algos names no algorithm; e.g. --algos ppo,sac")
+    for name in algos + [args.scaling_algo]:
+        get_algo(name).check_env(env)
+    try:
+        steps = {get_algo(k.strip()).name: int(v) for k, v in (kv.split("=") for kv in args.steps.split(","))}
+    except ValueError:
+        raise UserError(f"--steps must look like ppo=20000,sac=3000, got '{args.steps}'") from None
+    for algo, n in steps.items():
+        if n < 1:
+            raise UserError(f"--steps {algo}={n}: steps must be at least 1, e.g. {algo}=20000")
+        check_budget("timesteps", n)
+    for flag, value in (("--repeats", args.repeats), ("--workers", args.workers),
+                        ("--scaling-steps", args.scaling_steps)):
+        if value < 1:
+            raise UserError(f"{flag} must be at least 1, got {value}"
+                            + (" (1: no scaling test)" if flag == "--workers" else ""))
+    if args.out is not None:
+        if args.out.is_dir():
+            raise UserError(f"--out '{args.out}' is a folder; name the JSON file to write, e.g. {args.out}/perf.json")
+        ensure_writable_dir(args.out.parent)
+    return algos, steps
+
+
 def run(args) -> int:
     import json
 
-    from bench.errors import UserError
     from bench.io import atomic_write_json
     from bench.perf import overhead, scaling
     from bench.provenance import host_info, now_iso, package_versions
     from bench.registry import get_algo
 
-    try:
-        steps = {k: int(v) for k, v in (kv.split("=") for kv in args.steps.split(","))}
-    except ValueError:
-        raise UserError(f"--steps must look like ppo=20000,sac=3000, got '{args.steps}'") from None
+    algos, steps = check(args)
     results = {"started": now_iso(), "host": host_info(), "versions": package_versions(), "overhead": [],
                "scaling": None}
-    for algo in [a.strip() for a in args.algos.split(",") if a.strip()]:
+    for algo in algos:
         r = overhead(algo, args.env, steps.get(algo, 5000), args.repeats)
         results["overhead"].append(r)
         print(f"{algo} on {args.env}: bare SB3 {r['bare_sps']} steps/s, bench train {r['bench_sps']} steps/s, "

@@ -165,6 +165,14 @@ def _space(args, algo: str):
     return space
 
 
+def _check_outputs(*folders: tuple[Path, str]) -> None:
+    """UserError naming the flag of any output folder that cannot be written (each is created)."""
+    from bench.io import ensure_writable_dir
+
+    for folder, flag in folders:
+        ensure_writable_dir(folder, flag)
+
+
 def report_dir(args) -> Path:
     from bench.io import output_root
 
@@ -209,6 +217,7 @@ def tables(args) -> int:
     env = get_env(args.env).id
     storage = open_storage(args.storage, args.heartbeat)
     folder = args.out if args.out is not None else output_root() / "tune" / env
+    _check_outputs((folder, "--out"))
     studies = _studies(storage, args.storage, env)
     written = write_env_tables(studies, env, folder, describe(args.storage))
     print(f"tables of {env} from {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} "
@@ -237,6 +246,7 @@ def run(args) -> int:
             from bench.registry import get_env
 
             args.env = get_env(args.env).id
+        _check_outputs((report_dir(args), "--report-dir"))
         written = report(args, args.env, name)
         print(f"wrote {len(written)} files under {report_dir(args)}")
         return 0
@@ -248,6 +258,7 @@ def run(args) -> int:
 
     space = _space(args, get_algo(args.algo).name)
     settings = _settings(args, space)
+    _check_outputs((settings.out, "--out"), (report_dir(args), "--report-dir"))  # before the study is touched
     study = open_study(args.storage, settings.study_name, settings, space, heartbeat_s=args.heartbeat)
     c = counts(study)
     print(f"study {settings.study_name} in {describe(args.storage)}: {c['COMPLETE']} complete, "

@@ -74,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     from bench.evaluate import find_runs
     from bench.io import atomic_path, atomic_write_csv, ensure_writable_dir
 
-    ap = argparse.ArgumentParser(prog="python -m bench.ctorl.curves", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m bench.ctorl.curves", description=__doc__.splitlines()[0],
+                                 allow_abbrev=False)
     ap.add_argument("--runs", type=Path, required=True)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--bin", type=int, default=100_000, help="env steps per point (default 100000)")

@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     from bench.evaluate import find_runs, parse_sweep
     from bench.io import atomic_write_csv, atomic_write_text, ensure_writable_dir
 
-    ap = argparse.ArgumentParser(prog="python -m bench.ctorl.speed", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m bench.ctorl.speed", description=__doc__.splitlines()[0],
+                                 allow_abbrev=False)
     ap.add_argument("--runs", type=Path, required=True)
     ap.add_argument("--heights", default="0:0.4:0.05", help="start:stop:step or a list (default 0:0.4:0.05)")
     ap.add_argument("--episodes", type=int, default=10)

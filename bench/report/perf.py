@@ -23,7 +23,7 @@ ALGOS = {"A2C": 0.25, "PPO": 0.6, "SAC": 0.9, "TD3": 0.85, "TRPO": 0.5, "VPG": 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     parser.add_argument("--reps", type=int, default=50000)
     parser.add_argument("--fast-reps", type=int, default=2000)
     parser.add_argument("--seeds", type=int, default=10)

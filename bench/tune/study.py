@@ -17,7 +17,7 @@ import zlib
 from typing import Any
 
 from bench import __version__
-from bench.errors import UserError
+from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.signals import interrupt_once, stop_processes
 from bench.tune.objective import SURPLUS_ATTR, TrialError, TuneSettings, make_objective
 from bench.tune.space import Space
@@ -264,7 +264,7 @@ def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
     import queue as queue_mod
 
     total: dict[str, int] = {}
-    errors = []
+    errors, died = [], []
     reported: set[int] = set()
     try:
         while len(reported) < len(procs):
@@ -274,8 +274,7 @@ def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
                 for w, p in enumerate(procs):  # a worker killed hard never reports: do not wait for it
                     if w not in reported and not p.is_alive() and p.exitcode not in (0, None):
                         reported.add(w)
-                        errors.append(f"worker {w} died (exit code {p.exitcode}); rerun the command to continue "
-                                      f"the study (its trial is retried)")
+                        died.append(f"worker {w} died (exit code {p.exitcode})")
                 continue
             reported.add(w)
             if err:
@@ -287,6 +286,22 @@ def run_workers(workers: int, **kwargs: Any) -> dict[str, int]:
         raise
     for p in procs:
         p.join()
-    if errors:
-        raise UserError("; ".join(errors))
+    if errors:  # a worker's own error (a bad setting, trials failing in a row): as it said it
+        raise UserError("; ".join(errors + died))
+    if died:  # killed from outside: no fault of the input; nothing lost if the study is complete
+        if _study_complete(kwargs):
+            import warnings
+
+            warnings.warn(f"{'; '.join(died)} after the study reached its {kwargs['n_trials']} trials; "
+                          f"nothing is missing", BenchWarning, stacklevel=2)
+            return total
+        raise CommandFailed(f"{'; '.join(died)}; rerun the command to continue the study (its trial is retried)")
     return total
+
+
+def _study_complete(kwargs: dict[str, Any]) -> bool:
+    """Whether the workers' study holds its ``n_trials`` COMPLETE + PRUNED trials."""
+    study = open_study(kwargs.get("url"), kwargs["settings"].study_name, None, None,
+                       heartbeat_s=kwargs.get("heartbeat_s", 30), create=False)
+    c = counts(study)
+    return c["COMPLETE"] + c["PRUNED"] >= kwargs["n_trials"]
