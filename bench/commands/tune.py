@@ -215,9 +215,9 @@ def tables(args) -> int:
     if not args.env:
         raise UserError("--tables needs --env ENV (e.g. bench tune --tables --env Hopper-v5 --storage URL)")
     env = get_env(args.env).id
-    storage = open_storage(args.storage, args.heartbeat)
     folder = args.out if args.out is not None else output_root() / "tune" / env
     _check_outputs((folder, "--out"))
+    storage = open_storage(args.storage, args.heartbeat)
     studies = _studies(storage, args.storage, env)
     written = write_env_tables(studies, env, folder, describe(args.storage))
     print(f"tables of {env} from {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} "
