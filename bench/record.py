@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import subprocess
 import sys
 import warnings
@@ -228,18 +229,31 @@ def _font(size: int):
     return ImageFont.load_default(size=size)
 
 
+def word_gap(size: int) -> float:
+    """Pixels between two words of a caption in a font of ``size`` px: Pillow's default font
+    (Aileron) has a space of 2 px at 10 px, narrower than some gaps between letters, so words
+    ran together ("firstatstep52"); 0.6 of the font size reads as a space at every size."""
+    return max(float(_font(size).getlength(" ")), 0.6 * size)
+
+
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
-    """``frame`` with ``lines`` written in white on a dark strip across its top."""
+    """``frame`` with ``lines`` written in white on a dark strip across its top; each space of a
+    line is :func:`word_gap` wide (words are drawn one by one)."""
     from PIL import Image, ImageDraw
 
     img = Image.fromarray(frame)
     size = max(9, frame.shape[0] // 22)
-    font = _font(size)
+    font, gap = _font(size), word_gap(size)
     strip = int(len(lines) * (size + 3) + 4)
     draw = ImageDraw.Draw(img, "RGBA")
     draw.rectangle([0, 0, img.width, strip], fill=(0, 0, 0, 150))
     for k, text in enumerate(lines):
-        draw.text((4, 2 + k * (size + 3)), text, fill=(255, 255, 255, 255), font=font)
+        x, y = 4.0, 2 + k * (size + 3)
+        for word in text.split(" "):  # "a  b" keeps its two spaces
+            if word:
+                draw.text((round(x), y), word, fill=(255, 255, 255, 255), font=font)
+                x += font.getlength(word)
+            x += gap
     return np.asarray(img)
 
 
@@ -270,6 +284,37 @@ def gif_frame_ms(fps: float, k: int) -> int:
     return max(10, 10 * round(100 * k / fps))
 
 
+_TEMP = re.compile(r"^\..+\.(\d+)\.tmp\.(mp4|gif)$")
+
+
+def _temp_name(path: Path) -> Path:
+    """The hidden name a clip file is written under before its rename: it names this process, so
+    that a later recording can tell a killed writer's leftover from a live writer's file."""
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
+
+
+def sweep_stale_temps(folder: Path) -> list[Path]:
+    """Delete the temporary clip files in ``folder`` whose writing process is gone (a ``kill -9``
+    of bench record leaves one; SIGTERM and Ctrl-C clean up themselves). Returns what it deleted."""
+    gone = []
+    for f in Path(folder).glob(".*.tmp.*"):
+        m = _TEMP.match(f.name)
+        if m and not _alive(int(m.group(1))):
+            f.unlink(missing_ok=True)
+            gone.append(f)
+    return gone
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
 class ClipWriter:
     """Streams frames to ``<stem>.mp4`` and keeps a smaller, sparser copy for ``<stem>.gif``.
 
@@ -285,7 +330,8 @@ class ClipWriter:
         self.fps, self.gif_width, self.n = float(fps), gif_width, 0
         self.k = gif_step(fps)
         self.gif_frames: list = []
-        self._tmp = self.mp4.with_name(f".{self.mp4.name}.tmp.mp4")
+        sweep_stale_temps(self.mp4.parent)
+        self._tmp = _temp_name(self.mp4)
         try:
             self._writer = iio.get_writer(self._tmp, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",
                                           pixelformat="yuv420p", quality=6, macro_block_size=8,
@@ -305,16 +351,18 @@ class ClipWriter:
         self.n += 1
 
     def close(self) -> list[Path]:
-        from bench.io import atomic_path
-
         self._writer.close()
         os.replace(self._tmp, self.mp4)
         paths = [self.mp4]
         if self.gif is not None and self.gif_frames:
             pal = [f.convert("P", palette=1, colors=64) for f in self.gif_frames]  # 1 = adaptive palette
-            with atomic_path(self.gif, suffix=".gif") as tmp:
+            tmp = _temp_name(self.gif)
+            try:
                 pal[0].save(tmp, format="GIF", save_all=True, append_images=pal[1:], loop=0,
                             duration=gif_frame_ms(self.fps, self.k), optimize=False, disposal=1)
+                os.replace(tmp, self.gif)
+            finally:
+                tmp.unlink(missing_ok=True)
             paths.append(self.gif)
         return paths
 
@@ -388,15 +436,29 @@ def check_out(folder: Path) -> None:
                         f"choose a writable --out")
 
 
-def _out_stems(out: Path | None, run_dir: Path, seed: int, episodes: int, sets: dict[str, float]) -> list[Path]:
-    """One file stem per episode: ``--out`` a folder (default ``<run>/videos``) or a ``.mp4``/``.gif`` file."""
+def out_target(out: Path | None, default: Path) -> tuple[Path, Path | None]:
+    """``(folder, file stem or None)`` of ``--out``, one rule for ``--run`` and ``--buffer``: an
+    ``--out`` ending in ``.mp4`` or ``.gif`` names the clip (the other files beside it, same stem);
+    anything else is a folder (``default`` when None). Checked writable; nothing is created."""
     if out is not None and Path(out).suffix.lower() in (".mp4", ".gif"):
         out = Path(out)
         check_out(out.parent)
-        base = out.with_name(out.stem)
-        return [base] if episodes == 1 else [base.with_name(f"{base.name}-ep{i}") for i in range(episodes)]
-    folder = Path(out) if out is not None else run_dir / "videos"
+        return out.parent, out.with_name(out.stem)
+    folder = Path(out) if out is not None else default
     check_out(folder)
+    return folder, None
+
+
+def _numbered(base: Path, names: list[str]) -> list[Path]:
+    """One stem per clip: ``base`` itself for one clip, else ``base-<name>`` for each."""
+    return [base] if len(names) == 1 else [base.with_name(f"{base.name}-{n}") for n in names]
+
+
+def _out_stems(out: Path | None, run_dir: Path, seed: int, episodes: int, sets: dict[str, float]) -> list[Path]:
+    """One file stem per episode: ``--out`` a folder (default ``<run>/videos``) or a ``.mp4``/``.gif`` file."""
+    folder, base = out_target(out, run_dir / "videos")
+    if base is not None:
+        return _numbered(base, [f"ep{i}" for i in range(episodes)])
     return [folder / clip_name(seed + i, sets) for i in range(episodes)]
 
 
@@ -418,10 +480,12 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
     run_dir = Path(run_dir)
     if episodes <= 0:
         raise UserError(f"--episodes must be positive, got {episodes}")
+    seed = TEST_SEED_BASE if seed is None else int(seed)
+    if seed < 0:
+        raise UserError(f"--seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}")
     if not (run_dir / "manifest.json").is_file():
         raise UserError(f"--run '{run_dir}' is not a run folder (no manifest.json); pass a folder "
                         f"<env>/<algo>/seed<k>/ written by bench train")
-    seed = TEST_SEED_BASE if seed is None else int(seed)
     # cheap checks first, then the GL backend (before anything imports MuJoCo), then the model
     try:
         manifest = read_manifest(run_dir)
@@ -501,12 +565,13 @@ def record_buffer(buffer_dir, stage: int | None = None, grid: bool = False, out=
     if stage is not None and not (0 <= stage < n):
         raise UserError(f"--stage {stage}: unknown stage; this buffer has stages 0-{n - 1} "
                         f"(heights {', '.join(f'{h:g}' for h in buf.heights)} m)")
-    folder = Path(out) if out is not None else (buffer_dir if buffer_dir.is_dir() else buffer_dir.parent) / "videos"
-    check_out(folder)
+    folder, base = out_target(out, (buffer_dir if buffer_dir.is_dir() else buffer_dir.parent) / "videos")
     entry = get_env(buf.env_id)
     backend = prepare_headless(entry.family)
     ensure_writable_dir(folder)
     stages = list(range(n)) if stage is None else [stage]
+    names = [f"{buf.task}-stage{k}-height{buf.heights[k]:g}" for k in stages]
+    stems = [folder / name for name in names] if base is None else _numbered(base, [f"stage{k}" for k in stages])
     tile_size = size  # a grid tiles 3 x 3 frames of this size
     env = buf.make_env()
     fps = float(env.unwrapped.metadata.get("render_fps") or 30)
@@ -545,7 +610,7 @@ def record_buffer(buffer_dir, stage: int | None = None, grid: bool = False, out=
     common = {"buffer": str(buffer_dir), "task": buf.task, "env": buf.env_id, "fps": fps, "backend": backend}
     clips = []
     if grid:
-        stem = folder / f"{buf.task}-stages-grid"
+        stem = folder / f"{buf.task}-stages-grid" if base is None else base
         T = max(len(v) for v in per_stage.values())
         w = ClipWriter(stem, fps, gif=gif, gif_width=min(3 * GIF_WIDTH, 480))
         try:
@@ -558,8 +623,7 @@ def record_buffer(buffer_dir, stage: int | None = None, grid: bool = False, out=
         info = {**common, "stages": [meta(k) for k in stages], "frames": w.n, "layout": "3 columns, stage order"}
         atomic_write_json(_with(stem, ".json"), info)
         return [Clip(paths + [_with(stem, ".json")], w.n, info)]
-    for k in stages:
-        stem = folder / f"{buf.task}-stage{k}-height{buf.heights[k]:g}"
+    for k, stem in zip(stages, stems):
         w = ClipWriter(stem, fps, gif=gif)
         try:
             for f in per_stage[k]:

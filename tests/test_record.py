@@ -186,3 +186,87 @@ def test_gif_keeps_about_gif_fps_and_caption_keeps_the_frame_size():
     frame = np.zeros((H, W, 3), dtype=np.uint8)
     out = R.caption(frame, ["Hopper-v5 ppo", "return 1.0"])
     assert out.shape == frame.shape and out[:10].max() > 0 and out[-5:].max() == 0
+
+
+# ----------------------------------------------------------------------- issue 31 / 32 mends
+def _ink_gaps(img: np.ndarray, rows: int) -> list[int]:
+    """Widths of the runs of blank columns between the first and the last inked column of the top rows."""
+    ink = img[:rows].max(axis=(0, 2)) > 200
+    cols = np.flatnonzero(ink)
+    runs, run = [], 0
+    for c in range(cols[0], cols[-1] + 1):
+        if ink[c]:
+            runs, run = (runs + [run] if run else runs), 0
+        else:
+            run += 1
+    return runs
+
+
+def test_caption_spaces_are_visible_gaps_wider_than_any_gap_inside_a_word():
+    """Burned-in captions read "success no (firstatstep52)", "height0.40 m": the default font's space
+    is 2 px, less than some gaps between letters. Now every space is a gap no letter gap reaches."""
+    size = max(9, 240 // 22)  # the default 320x240 clip
+    text = "success no (first at step 52)  height 0.40 m"
+    gaps = _ink_gaps(R.caption(np.zeros((240, 320, 3), np.uint8), [text]), size + 6)
+    wide = [g for g in gaps if g >= 0.6 * size]
+    assert len(wide) == len(text.replace("  ", " ").split(" ")) - 1 == 8
+    assert max(g for g in gaps if g < 0.6 * size) < 0.6 * size - 1  # letters stay visibly closer
+    assert max(wide) > 1.8 * min(wide)  # the double space before "height" stays double
+    assert R.word_gap(size) >= 0.6 * size
+
+
+def test_a_negative_seed_is_one_error_line(tmp_path, capsys):
+    _one_error(capsys, ["record", "--run", str(tmp_path), "--seed", "-1"], "--seed must be >= 0", "got -1")
+
+
+def test_out_ending_in_mp4_is_the_file_for_run_and_buffer_alike(tmp_path):
+    """`--buffer ... --out clip.mp4` made a folder clip.mp4/ while `--run` wrote the file: one rule now."""
+    run_dir = tmp_path / "run"
+    assert R.out_target(tmp_path / "clip.mp4", run_dir / "videos") == (tmp_path, tmp_path / "clip")
+    assert R.out_target(tmp_path / "v", run_dir / "videos") == (tmp_path / "v", None)
+    assert R.out_target(None, run_dir / "videos") == (run_dir / "videos", None)
+    assert R._out_stems(tmp_path / "c.mp4", run_dir, 7, 2, {}) == [tmp_path / "c-ep0", tmp_path / "c-ep1"]
+    p = _bench("record", "--buffer", HURDLE_BUFFER, "--stage", "8", "--out", tmp_path / "clip.mp4", "--size", "32x24",
+               "--no-gif")
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert (tmp_path / "clip.mp4").is_file() and json.loads((tmp_path / "clip.json").read_text())["stage"] == 8
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["clip.json", "clip.mp4"]
+
+
+_WRITE_FOREVER = """
+import sys
+from pathlib import Path
+import numpy as np
+from bench.record import ClipWriter
+w = ClipWriter(Path(sys.argv[1]), 25.0, gif=False)
+frame = np.zeros((32, 32, 3), np.uint8)
+while True:
+    w.add(frame)
+"""
+
+
+def test_a_killed_recording_leaves_no_temporary_file_after_the_next_one(tmp_path):
+    """SIGKILL of bench record mid-clip left `.<clip>.mp4.tmp.mp4` for good: the temporary name now
+    carries the writer's PID, and the next clip written in the folder deletes a dead writer's."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-c", _WRITE_FOREVER, str(tmp_path / "a")], cwd=ROOT,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    try:
+        deadline = time.monotonic() + 120
+        while not [f for f in tmp_path.glob(".*.tmp.mp4") if f.stat().st_size > 0]:
+            assert time.monotonic() < deadline and proc.poll() is None, "the writer never started its clip"
+            time.sleep(0.2)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    left = list(tmp_path.glob(".*.tmp.mp4"))
+    assert [f.name for f in left] == [f".a.mp4.{proc.pid}.tmp.mp4"]  # what a kill leaves behind
+    live = tmp_path / f".b.mp4.{os.getpid()}.tmp.mp4"  # a live writer's file is not touched
+    live.write_bytes(b"x")
+
+    w = R.ClipWriter(tmp_path / "c", 25.0, gif=False)
+    w.add(np.zeros((32, 32, 3), np.uint8))
+    assert w.close() == [tmp_path / "c.mp4"]
+    assert sorted(f.name for f in tmp_path.iterdir()) == [live.name, "c.mp4"]

@@ -37,7 +37,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     which.add_argument("--stage", type=int, default=None, metavar="K", help="--buffer: only stage K")
     which.add_argument("--all", action="store_true", help="--buffer: one 3x3 grid of all stages")
     p.add_argument("--out", type=Path, default=None, metavar="DIR|FILE",
-                   help="output folder, or with --run a file name ending in .mp4 (GIF and JSON beside it)")
+                   help="a name ending in .mp4 (or .gif) is the clip's file, GIF and JSON beside it (several "
+                        "clips: -ep<i> / -stage<k> added); anything else is a folder")
     p.add_argument("--size", default="320x240", metavar="WxH", help="frame size (default 320x240)")
     p.add_argument("--no-gif", action="store_true", help="MP4 only")
     p.set_defaults(func=run)
