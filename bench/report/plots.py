@@ -61,6 +61,32 @@ def _n_label(algo, n) -> str:
     return f"{algo} ({n} seed{'s' if n != 1 else ''}{warn})"
 
 
+#: an evaluation closer than this fraction of the usual evaluation interval to the previous one is
+#: not drawn (see :func:`drop_close_evaluations`)
+CLOSE_EVAL_FRACTION = 0.2
+
+
+def drop_close_evaluations(g, fraction: float = CLOSE_EVAL_FRACTION):
+    """Rows of one curve (sorted by ``timesteps``) without the points that lie within ``fraction``
+    of the median evaluation interval of the previous kept point.
+
+    A run extended with ``--resume`` is evaluated at its old budget and again at the first
+    evaluation of the extension (1 000 000 and 1 003 520 with a 50 000 interval): drawn, the two
+    make a near-vertical hook that is evaluation noise, not learning. The earlier point is kept;
+    at the end of a curve the last point is kept instead (it is the final evaluation)."""
+    t = g["timesteps"].to_numpy(dtype=float)
+    if len(t) < 3:
+        return g
+    interval = float(np.median(np.diff(t)))
+    keep = [0]
+    for i in range(1, len(t)):
+        if t[i] - t[keep[-1]] >= fraction * interval:
+            keep.append(i)
+        elif i == len(t) - 1 and len(keep) > 1:
+            keep[-1] = i
+    return g.iloc[keep]
+
+
 @styled
 def plot_learning_curve(curves, ax=None, colors=None, title=None, legend=True, ylabel=None):
     """One environment: estimate against timesteps, one line per algorithm, band = [lower, upper].
@@ -71,7 +97,7 @@ def plot_learning_curve(curves, ax=None, colors=None, title=None, legend=True, y
     fig, ax = _new_axes(ax)
     colors = colors or algo_colors(curves["algo"])
     for algo, g in curves.groupby("algo", sort=True):
-        g = g.sort_values("timesteps")
+        g = drop_close_evaluations(g.sort_values("timesteps"))
         n = int(g["n_seeds"].iloc[0]) if "n_seeds" in g else None
         ax.plot(g["timesteps"], g["estimate"], color=colors[algo], lw=1.8, label=_n_label(algo, n))
         if g["lower"].notna().any():
@@ -129,6 +155,13 @@ def plot_success_curves(success, ncols: int = 3, fig=None, colors=None):
     return fig
 
 
+def _small_n_label(ax, row: int, text: str) -> None:
+    """The red small-n warning of box ``row`` (boxes 0.6 high, rows 1 apart, y axis top to bottom):
+    right-aligned in the gap under the box, so that it never sits on a box or its per-run dots."""
+    ax.annotate(text, (1.0, row + 0.3), xycoords=("axes fraction", "data"), xytext=(-2, -1),
+                textcoords="offset points", ha="right", va="top", fontsize="x-small", color="firebrick")
+
+
 @styled
 def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optimality_gap"), fig=None,
                            colors=None, points=None):
@@ -171,9 +204,7 @@ def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optima
                 hi_all += list(v)
             n = int(g.loc[a, "n_runs"]) if "n_runs" in g else SMALL_N
             if n < SMALL_N:
-                ax.annotate(f"n={n} < {SMALL_N}", (1.0, i), xycoords=("axes fraction", "data"), xytext=(-2, 0),
-                            textcoords="offset points", ha="right", va="center", fontsize="x-small",
-                            color="firebrick")
+                _small_n_label(ax, i, f"n={n} < {SMALL_N}")
         lo_v, hi_v = np.nanmin(lo_all), np.nanmax(hi_all)
         mid, half = (lo_v + hi_v) / 2, max((hi_v - lo_v) / 2 * 1.15, 0.05)
         ax.set_xlim(mid - half, mid + half)
@@ -182,7 +213,7 @@ def plot_aggregate_metrics(aggregates, metrics=("median", "iqm", "mean", "optima
         ax.set_title(_METRIC_TITLES.get(metric, metric))
         ax.set_xlabel("normalised score")
         _style(ax)
-    axes[0].invert_yaxis()
+    axes[0].set_ylim(len(algos) - 0.5 + 0.2, -0.5)  # top to bottom, room under the last box for its label
     return fig
 
 
@@ -219,12 +250,10 @@ def plot_probability_of_improvement(poi, ax=None, colors=None):
         ax.plot([row.estimate], [i], "o", color=colors[row.algo_x], mec="k", ms=5)  # visible at 0-width
         n = min(getattr(row, "n_x", SMALL_N), getattr(row, "n_y", SMALL_N))
         if n < SMALL_N:
-            ax.annotate(f"n={n} < {SMALL_N}: not a reliable interval", (1.0, i), xycoords=("axes fraction", "data"),
-                        xytext=(-2, 0), textcoords="offset points", ha="right", va="center", fontsize="x-small",
-                        color="firebrick")
+            _small_n_label(ax, i, f"n={n} < {SMALL_N}: not a reliable interval")
     ax.axvline(0.5, color="grey", ls="--", lw=1)
     ax.set_yticks(np.arange(len(poi)), labels)
-    ax.invert_yaxis()
+    ax.set_ylim(len(poi) - 0.5 + 0.2, -0.5)  # top to bottom, room under the last box for its label
     ax.set_xlim(-0.02, 1.02)
     ax.set_xlabel("probability of improvement")
     _style(ax)
