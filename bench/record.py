@@ -331,6 +331,7 @@ class ClipWriter:
         self.k = gif_step(fps)
         self.gif_frames: list = []
         sweep_stale_temps(self.mp4.parent)
+        self.mp4.with_name(f".{self.mp4.name}.tmp.mp4").unlink(missing_ok=True)  # older versions' name, no PID
         self._tmp = _temp_name(self.mp4)
         try:
             self._writer = iio.get_writer(self._tmp, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",

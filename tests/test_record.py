@@ -265,6 +265,7 @@ def test_a_killed_recording_leaves_no_temporary_file_after_the_next_one(tmp_path
     assert [f.name for f in left] == [f".a.mp4.{proc.pid}.tmp.mp4"]  # what a kill leaves behind
     live = tmp_path / f".b.mp4.{os.getpid()}.tmp.mp4"  # a live writer's file is not touched
     live.write_bytes(b"x")
+    (tmp_path / ".c.mp4.tmp.mp4").write_bytes(b"x")  # what a killed older version left for this clip
 
     w = R.ClipWriter(tmp_path / "c", 25.0, gif=False)
     w.add(np.zeros((32, 32, 3), np.uint8))
