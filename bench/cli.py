@@ -102,7 +102,7 @@ def _run(argv: list[str] | None) -> int:
             raise
         where = f" writing '{exc.filename}'" if exc.filename else ""
         print(f"error: {exc.strerror or _DISK_ERRORS[exc.errno]}{where}; free space or choose another --out, "
-              f"then rerun (what was written before is kept: every file is replaced whole or not at all)",
+              f"then rerun (files written before are kept)",
               file=sys.stderr)
         return 1
     except KeyboardInterrupt as exc:

@@ -182,6 +182,7 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
     assert p.returncode == 0, p.stderr
     before = {f: f.read_bytes() for f in [*run.rglob("*"), *(small_disk / "ev").rglob("*")] if f.is_file()}
     evals_before = pd.read_csv(run / "eval.csv")
+    monitor_before = pd.read_csv(run / "monitor.csv", skiprows=1)
     _fill(small_disk, 8192)
 
     p = _bench(*TRAIN, "--timesteps", "1200", "--out", small_disk / "r", "--resume")
@@ -196,6 +197,8 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
             assert z.testzip() is None
     evals = pd.read_csv(run / "eval.csv")
     pd.testing.assert_frame_equal(evals.iloc[:len(evals_before)], evals_before)
+    monitor = pd.read_csv(run / "monitor.csv", skiprows=1)  # SB3 appends it: its earlier episodes stay
+    pd.testing.assert_frame_equal(monitor.iloc[:len(monitor_before)], monitor_before)
     assert not [f for f in run.rglob("*") if ".tmp" in f.name]  # no half-written temporary file
 
     p = _bench("evaluate", "--runs", small_disk / "r", "--episodes", "20", "--out", small_disk / "ev",
