@@ -1,4 +1,4 @@
-"""The committed Markdown (README, reports/) links only to files that exist and to headings that exist.
+"""The committed Markdown (README, docs/, reports/) links only to files that exist and to headings that exist.
 
 Reports are regenerated into other folders (e.g. reports/seed002/tuned/summary.md by the script that
 writes reports/seed002/summary.md), so a relative link that is right in one place can break in another.
@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-DOCS = sorted([ROOT / "README.md", *(ROOT / "reports").rglob("*.md")])
+DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").rglob("*.md"), *(ROOT / "reports").rglob("*.md")])
 LINK = re.compile(r"\]\(([^)\s]+)\)")
 
 
@@ -50,6 +50,7 @@ def test_checker_reports_a_missing_file_and_a_missing_anchor(tmp_path):
 
 
 def test_committed_markdown_links_resolve():
-    assert len(DOCS) > 10  # README.md and the reports
+    assert len(DOCS) > 10  # README.md, docs/ and the reports
+    assert {"docs/usage.md", "docs/protocol.md", "docs/run-folder.md"} <= {md.relative_to(ROOT).as_posix() for md in DOCS}
     broken = {str(md.relative_to(ROOT)): bad for md in DOCS if (bad := broken_links(md))}
     assert broken == {}
