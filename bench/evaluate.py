@@ -23,15 +23,17 @@ states), in ``workers`` spawn processes (one torch thread each), and writes:
 
 A bad run folder never aborts the evaluation: it is skipped with its reason, and a run
 is in either ``episodes.csv`` or ``skipped.csv``, never both.  The table set is written
-into a staging folder and swapped in (:func:`bench.tables.swap_in`), so a killed evaluation
-never leaves a new ``episodes.csv`` beside old aggregates.  The tables themselves are
+into a staging folder of its own and swapped in (:func:`bench.tables.staged`) under the output
+folder's lock (:func:`bench.lock.exclusive`: a second ``bench evaluate --out`` on the same folder
+stops at once, naming the first), so a killed evaluation never leaves a new ``episodes.csv``
+beside old aggregates.  The tables themselves are
 :mod:`bench.tables`.
 """
 
 from __future__ import annotations
 
 import math
-import shutil
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +43,8 @@ import numpy as np
 
 from bench.errors import UserError
 from bench.io import ensure_writable_dir, read_json
-from bench.tables import STAGING, budget_table, recover, swap_in, write_tables
+from bench.lock import FOLDER_LOCK, exclusive
+from bench.tables import budget_table, staged, write_tables
 
 TEST_SEED_BASE = 1_000_000
 FIXED_COLUMNS = ["env", "algo", "seed", "run_dir", "episode", "return", "length", "distance"]
@@ -284,9 +287,12 @@ class EvalOutput:
     budget: Any = None  # DataFrame of budget_table
 
 
-def _init_worker() -> None:
+def _init_worker(parent_pid: int | None = None) -> None:
     import torch
 
+    from bench.lock import die_with_parent
+
+    die_with_parent(parent_pid)  # no evaluation worker outlives a killed `bench evaluate`
     torch.set_num_threads(1)
 
 
@@ -353,8 +359,6 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     Bad input (no run folder, a file as ``runs``, a bad sweep, ``episodes`` or ``workers``
     below 1) raises :class:`UserError` before anything is written.
     """
-    import pandas as pd
-
     if episodes <= 0:
         raise UserError(f"--episodes must be positive, got {episodes}")
     if workers < 1:
@@ -373,7 +377,12 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     sweep_skips = check_sweep(swept, envs_of.values()) if swept else {}
     out = Path(out)
     ensure_writable_dir(out)
-    recover(out)
+    with exclusive(out / FOLDER_LOCK, str(out)):  # one writer of this table set, for the whole evaluation
+        return _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers)
+
+
+def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers):
+    import pandas as pd
 
     jobs = [(str(d), episodes, swept, seed_base, sweep_skips.get(envs_of.get(d, ""))) for d in run_dirs]
     results: list[dict | None] = [None] * len(jobs)
@@ -395,7 +404,7 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("spawn"),
-                                     initializer=_init_worker) as pool:
+                                     initializer=_init_worker, initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(_evaluate_one, *job): i for i, job in enumerate(jobs)}
                 try:
                     for fut in as_completed(futures):
@@ -419,9 +428,7 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     if df.empty:
         df = pd.DataFrame(columns=FIXED_COLUMNS)
     budget = budget_table(manifests)
-    staging = out / STAGING
-    if staging.exists():
-        shutil.rmtree(staging)
-    write_tables(df, staging, skipped, sweep_param=swept[0] if swept else None, budget=budget)
-    files = swap_in(staging, out)
-    return EvalOutput(df, skipped, files, budget)
+    with staged(out) as staging:
+        names = [p.name for p in write_tables(df, staging, skipped, sweep_param=swept[0] if swept else None,
+                                              budget=budget, seed_base=seed_base)]
+    return EvalOutput(df, skipped, [out / n for n in names], budget)

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import os
 import shutil
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -23,8 +25,7 @@ STD_DDOF = 1
 """The one standard-deviation convention of every table (sample std, ``ddof=1``)."""
 STD_COL = f"std (ddof={STD_DDOF})"
 SEED_STD_COL = f"seed_std (ddof={STD_DDOF})"
-STAGING = ".evaluate.new"
-FILESET = ".evaluate-files.json"
+FILESET = ".evaluate-files.json"  # the evaluate set's names (fileset_name("evaluate"))
 
 
 # ---------------------------------------------------------------------------- budget
@@ -108,48 +109,109 @@ def budget_caption(budget) -> str:
 
 
 # ------------------------------------------------------------------ table-set swap
-def swap_in(staging: Path, out: Path) -> list[Path]:
-    """Move a complete set of tables from ``staging`` into ``out``, replacing the previous set.
+STAGING_PREFIX = "."    # a staging folder: .<kind>.new-<unique>, one per invocation
+COMPLETE = ".complete"  # written in a staging folder once its set is complete: {"kind", "names"}
+KILL_HOOK = "BENCH_TEST_KILL_SWAP_AFTER"  # tests: SIGKILL this process after N moves of a swap
 
-    Written by hand (no library swaps a set of files in a shared folder): the set is
-    marked complete in ``staging`` first; each file is then ``os.replace``-d into
-    ``out``; files of the previous set that are not in the new one are removed; the
-    new set's names are recorded in ``out/.evaluate-files.json``.  A kill during the
-    moves leaves a complete marked staging folder, which :func:`recover` (run first by
-    every ``bench evaluate``) finishes moving; a kill before the marker leaves the
-    previous set untouched.
+
+def fileset_name(kind: str) -> str:
+    """Where ``out`` records the names of its current ``kind`` set (evaluate's: ``.evaluate-files.json``)."""
+    return f".{kind}-files.json"
+
+
+@contextmanager
+def staged(out: Path, kind: str = "evaluate") -> Iterator[Path]:
+    """A staging folder of its own in ``out`` for one table set; swapped in when the block ends.
+
+    The caller holds ``out``'s lock (:func:`bench.lock.exclusive`).  An interrupted swap of an
+    earlier invocation is finished first (:func:`recover`).  A block that raises leaves the
+    current set untouched and removes its staging folder.  ``kind`` names the set (``evaluate``
+    for the tables of ``bench evaluate`` and ``bench grid``, ``report`` for ``bench report``),
+    so two kinds of set can share a folder without one removing the other's files.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    recover(out)
+    staging = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{kind}.new-", dir=out))
+    os.chmod(staging, 0o755)
+    try:
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    swap_in(staging, out, kind)
+
+
+def swap_in(staging: Path, out: Path, kind: str = "evaluate") -> list[Path]:
+    """Move a complete set from ``staging`` into ``out``, replacing the previous ``kind`` set.
+
+    Written by hand (no library swaps a set of files in a shared folder): the set is marked
+    complete in ``staging`` first; each entry (a file, or a folder such as a report's
+    ``figures/``) is then moved into ``out``; entries of the previous set that are not in the
+    new one are removed; the new set's names are recorded in ``out/.<kind>-files.json``.  A kill
+    during the moves leaves a complete marked staging folder, which :func:`recover` (run first
+    by every writer of ``out``, and by ``bench report`` on its episodes folder) finishes moving;
+    a kill before the marker leaves the previous set untouched.
     """
     staging, out = Path(staging), Path(out)
-    names = sorted(p.name for p in staging.iterdir() if p.is_file() and not p.name.startswith("."))
-    atomic_write_json(staging / ".complete", names)
+    names = sorted(p.name for p in staging.iterdir() if not p.name.startswith("."))
+    atomic_write_json(staging / COMPLETE, {"kind": kind, "names": names})
     return _finish_swap(staging, out)
 
 
 def _finish_swap(staging: Path, out: Path) -> list[Path]:
-    names = read_json(staging / ".complete")
-    for name in names:
-        if (staging / name).exists():
-            os.replace(staging / name, out / name)
+    marker = read_json(staging / COMPLETE)
+    kind, names = ("evaluate", marker) if isinstance(marker, list) else (marker["kind"], marker["names"])
+    kill_after = int(os.environ.get(KILL_HOOK) or 0)
+    for i, name in enumerate(names, 1):
+        src, dst = staging / name, out / name
+        if src.exists() or src.is_symlink():
+            if dst.is_dir() and not dst.is_symlink():
+                shutil.rmtree(dst)  # a folder of the set (a report's figures/): replaced whole
+            os.replace(src, dst)
+        if kill_after and i == kill_after:
+            import signal
+
+            os.kill(os.getpid(), signal.SIGKILL)
     try:
-        previous = read_json(out / FILESET)
+        previous = read_json(out / fileset_name(kind))
     except (OSError, ValueError):
         previous = []
     for name in set(previous) - set(names):
-        (out / name).unlink(missing_ok=True)
-    atomic_write_json(out / FILESET, names)
+        path = out / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)
+    atomic_write_json(out / fileset_name(kind), names)
     shutil.rmtree(staging)
     return [out / n for n in names]
 
 
-def recover(out: Path) -> None:
-    """Finish an interrupted :func:`swap_in` into ``out``, or drop an incomplete staging folder."""
-    staging = Path(out) / STAGING
-    if not staging.is_dir():
-        return
-    if (staging / ".complete").is_file():
-        _finish_swap(staging, Path(out))
-    else:
-        shutil.rmtree(staging)
+def staging_folders(out: Path) -> list[Path]:
+    """The staging folders in ``out`` (this version's ``.<kind>.new-*`` and the older ``.evaluate.new``),
+    oldest first."""
+    out = Path(out)
+    if not out.is_dir():
+        return []
+    found = [p for p in out.iterdir() if p.is_dir() and p.name.startswith(".") and
+             (".new-" in p.name or p.name == ".evaluate.new")]
+    return sorted(found, key=lambda p: p.stat().st_mtime)
+
+
+def recover(out: Path) -> list[Path]:
+    """Finish every interrupted :func:`swap_in` into ``out`` and drop incomplete staging folders.
+
+    Run under ``out``'s lock: a staging folder found then belongs to no live writer.  Returns
+    the staging folders whose swap it finished."""
+    finished = []
+    for staging in staging_folders(out):
+        if (staging / COMPLETE).is_file():
+            _finish_swap(staging, Path(out))
+            finished.append(staging)
+        else:
+            shutil.rmtree(staging)
+    return finished
 
 
 # ---------------------------------------------------------------------------- tables
@@ -231,10 +293,14 @@ def _no_distance_note(df) -> str:
 
 
 def write_tables(df, out: Path, skipped: list[tuple[str, str]], sweep_param: str | None = None,
-                 budget=None) -> list[Path]:
+                 budget=None, seed_base: int | None = None) -> list[Path]:
+    """The table set of ``df`` into ``out`` (a staging folder: :func:`staged`); ``seed_base``: the
+    test seeds the episodes were played with (episode i: ``seed_base + i``), for the captions."""
     import pandas as pd
 
     from bench.evaluate import TEST_SEED_BASE
+
+    seed_base = TEST_SEED_BASE if seed_base is None else int(seed_base)
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -246,7 +312,7 @@ def write_tables(df, out: Path, skipped: list[tuple[str, str]], sweep_param: str
             table = test_reward_table(df, env)
             n_seeds = df[df["env"] == env].groupby("algo")["seed"].nunique()
             seeds_note = ", ".join(f"{a}: {n}" for a, n in n_seeds.items())
-            caption = (f"Test rewards on {env} (deterministic policy, test seeds {TEST_SEED_BASE}+i; "
+            caption = (f"Test rewards on {env} (deterministic policy, test seeds {seed_base}+i; "
                        f"value = mean over seeds of test i; seeds per algorithm: {seeds_note})")
             safe = env.replace("/", "_").replace(":", "_")
             files += _write_formats(table, out, f"test_rewards_{safe}", True, caption)

@@ -182,11 +182,27 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     ``False`` stops training (status ``stopped``).  Raises :class:`UserError` for
     bad input (before anything is written) and :class:`Diverged` on NaN.
     """
-    import pandas as pd
-    import torch
+    from bench.lock import discard, exclusive, lock_path_for_run
 
     env_entry, algo_entry, hp = _check_spec(spec)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_for(spec)
+    created = _first_missing(run_dir.parent)  # the lock file (beside the run folder) may create parents
+    lock = lock_path_for_run(run_dir)
+    with exclusive(lock, str(run_dir)):  # one writer per run folder, for the whole session
+        try:
+            return _train_locked(spec, run_dir, env_entry, algo_entry, hp, on_eval, extra_manifest)
+        finally:
+            if not run_dir.exists():  # nothing trained (a failed build): leave no folder behind
+                discard(lock)
+                if created is not None:
+                    _remove_empty_parents(run_dir, created)
+
+
+def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry: AlgoEntry, hp: dict[str, Any],
+                  on_eval: OnEval | None, extra_manifest: dict[str, Any] | None) -> TrainResult:
+    import pandas as pd
+    import torch
+
     old, done = _prepare_run_dir(run_dir, spec, algo_entry, hp)
     if done:
         print(f"{run_dir}: already complete at {old['steps_done']} steps "
@@ -313,6 +329,10 @@ def _remove_created(run_dir: Path, created: Path) -> None:
     grid may have made its own run folder in them meanwhile (a sibling seed started at the
     same moment), and that folder is not ours to delete."""
     shutil.rmtree(run_dir, ignore_errors=True)
+    _remove_empty_parents(run_dir, created)
+
+
+def _remove_empty_parents(run_dir: Path, created: Path) -> None:
     for parent in run_dir.parents:
         if not parent.is_relative_to(created):
             break

@@ -189,14 +189,14 @@ def test_table_set_is_swapped_in_whole(tmp_path, toy_runs, monkeypatch):
         evaluate_runs(toy_runs / "results", episodes=3, out=rep, progress=False)
     monkeypatch.undo()
     assert {p.name: p.read_bytes() for p in first.files} == old
-    assert (rep / T.STAGING).exists()
+    assert T.staging_folders(rep) == []  # the interrupted writer removed its own staging folder
 
     # killed after the first file of the new set was moved in: the next evaluate finishes the swap first
     real_replace = T.os.replace
     calls = []
 
     def replace_once(src, dst):
-        if Path(src).parent.name == T.STAGING and Path(dst).parent == rep:  # a move of the swap
+        if Path(src).parent.name.startswith(".evaluate.new-") and Path(dst).parent == rep:  # a move of the swap
             if calls:
                 raise KeyboardInterrupt
             calls.append(dst)
@@ -206,12 +206,13 @@ def test_table_set_is_swapped_in_whole(tmp_path, toy_runs, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         evaluate_runs(toy_runs / "results", episodes=3, out=rep, progress=False)
     monkeypatch.undo()
-    assert len(calls) == 1 and (rep / T.STAGING / ".complete").exists()
+    staging, = T.staging_folders(rep)
+    assert len(calls) == 1 and (staging / T.COMPLETE).exists()
     T.recover(rep)
     episodes = pd.read_csv(rep / "episodes.csv")
     agg = pd.read_csv(rep / "aggregate.csv").set_index("algo")
     assert len(episodes) == 3 * 3 and agg.loc["ppo", "n_episodes"] == 6  # one consistent new set
-    assert not (rep / T.STAGING).exists()
+    assert T.staging_folders(rep) == []
 
 
 def test_workers_give_the_same_episodes_and_one_line_per_run(tmp_path, pendulum_runs, capsys):

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 from bench.errors import UserError
+from bench.lock import die_with_parent
 from bench.signals import interrupt_once, stop_processes
 
 
@@ -55,8 +56,9 @@ class Job:
     data: dict[str, Any] = field(default_factory=dict)
 
 
-def _child(target: str, args: tuple, conn) -> None:
+def _child(target: str, args: tuple, conn, parent_pid: int | None = None) -> None:
     interrupt_once()
+    die_with_parent(parent_pid)  # a SIGKILLed driver leaves no worker training on its own
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     try:
@@ -121,7 +123,7 @@ def run_jobs(jobs: list[Job], workers: int, on_done: Callable[[Job, bool, Any], 
             while pending and len(alive) < workers:
                 job = pending.pop(0)
                 parent, child = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(job.target, job.args, child), daemon=False)
+                proc = ctx.Process(target=_child, args=(job.target, job.args, child, os.getpid()), daemon=False)
                 with _one_thread_env():  # before the child imports numpy/torch (spawn re-imports __main__)
                     proc.start()
                 child.close()
