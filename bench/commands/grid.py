@@ -66,11 +66,13 @@ def resolve_grid(args):
     grid = load_grid(args.grid or "main")
     changes = {}
     if args.envs is not None:
-        changes["envs"] = tuple(e.strip() for e in args.envs.split(",") if e.strip())
+        changes["envs"] = _names_once(args.envs, "--envs", "get_env", "id")
     if args.algos is not None:
-        changes["algos"] = tuple(a.strip() for a in args.algos.split(",") if a.strip())
+        changes["algos"] = _names_once(args.algos, "--algos", "get_algo", "name")
     if args.seeds is not None:
-        changes["seeds"] = tuple(parse_seeds(args.seeds))
+        changes["seeds"] = tuple(parse_seeds(args.seeds, unique=True))
+    if args.set:
+        _check_set(parse_set(args.set), changes.get("algos", grid.algos))
     if args.timesteps is not None:
         changes.update(timesteps=args.timesteps, budgets={})
     if args.preset is not None:
@@ -86,6 +88,65 @@ def resolve_grid(args):
     return grid.with_changes(**changes) if changes else grid
 
 
+def _names_once(text: str, flag: str, lookup: str, attr: str) -> tuple[str, ...]:
+    """Comma-separated names, each once (checked on the registry's canonical names)."""
+    from bench import registry
+    from bench.errors import UserError
+
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    canonical = [getattr(getattr(registry, lookup)(n), attr) for n in names]
+    twice = sorted({n for n in canonical if canonical.count(n) > 1})
+    if twice:
+        raise UserError(f"{flag} names {twice[0]} more than once ('{text}'); name each once")
+    return names
+
+
+def _check_set(overrides: dict, algos) -> None:
+    """``--set`` values checked as ``--set`` (the grid's own overrides are checked as the grid file's)."""
+    from bench.config import algo_schema, validate
+    from bench.registry import get_algo
+
+    for algo in algos:
+        name = get_algo(algo).name
+        validate(name, {k: v for k, v in overrides.items() if k in algo_schema(name)}, "--set")
+
+
+def recorded_grid(out: Path, asked, explicit: bool):
+    """``--status`` / ``--tables`` on a folder: the grid its grid.json records.  Without an explicit
+    grid (no --grid or one-off flags) that recorded grid is used; with one that names other cells,
+    one error line (the folder holds another grid)."""
+    from bench.errors import UserError
+    from bench.grid.spec import KEYS, from_dict
+    from bench.grid.state import GRID_MANIFEST, read_grid_manifest
+
+    gm = read_grid_manifest(out)
+    if gm is None or not isinstance(gm.get("grid"), dict):
+        return asked
+    d = gm["grid"]
+    try:
+        recorded = from_dict({k: v for k, v in d.items() if k in KEYS}, name=str(d.get("name") or "grid"),
+                             source=str(d.get("source") or ""))
+    except UserError as exc:
+        raise UserError(f"the grid recorded in {out / GRID_MANIFEST} no longer loads ({exc}); pass the grid "
+                        f"with --grid") from None
+    if not explicit:
+        return recorded
+    same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "overrides", "algo_overrides",
+            "smoke_overrides", "eval", "test_episodes")
+    a, r = asked.to_dict(), recorded.to_dict()
+    differ = [k for k in same if a[k] != r[k]]
+    if differ:
+        raise UserError(f"'{out}' holds grid {recorded.name} ({GRID_MANIFEST}), whose {differ[0]} differ from "
+                        f"the grid asked for ({r[differ[0]]!r}, not {a[differ[0]]!r}); drop --grid and the "
+                        f"one-off flags to use the recorded grid, or pass the --out of the grid you mean")
+    return asked
+
+
+def _explicit(args) -> bool:
+    return args.grid is not None or any(getattr(args, k) is not None for k in
+                                         (*ONE_OFF, "preset", "episodes", "eval_freq")) or bool(args.set)
+
+
 def run(args) -> int:
     from bench.errors import UserError
     from bench.grid.run import run_grid, status_lines
@@ -98,6 +159,8 @@ def run(args) -> int:
     if args.status and args.tables:
         raise UserError("--status and --tables exclude each other: --status lists the cells, --tables writes "
                         "the tables of the complete ones")
+    if args.status or args.tables:
+        grid = recorded_grid(out, grid, _explicit(args))
     if args.status:
         print("\n".join(status_lines(grid, out)))
         return 0

@@ -44,7 +44,9 @@ class LocalEngine:
                        data={"cell": cell})
 
         def on_start(j: Job) -> None:
-            running[j.key] = j.data["cell"]
+            cell = running[j.key] = j.data["cell"]
+            if hasattr(progress, "cell_started") and cell.action != "evaluate":
+                progress.cell_started(cell.key, running_steps(run_dir_for(cell.spec), cell.budget))
             progress.update(running=len(running))
 
         def on_done(j: Job, ok: bool, payload) -> Job | None:
@@ -54,8 +56,14 @@ class LocalEngine:
             return job(again) if again is not None else None
 
         def on_tick(_jobs) -> None:
-            steps = sum(running_steps(run_dir_for(c.spec), c.budget) for c in running.values()
-                        if c.action != "evaluate")
+            steps = 0
+            for c in running.values():
+                if c.action == "evaluate":
+                    continue
+                n = running_steps(run_dir_for(c.spec), c.budget)  # as `bench grid --status` counts them
+                steps += n
+                if hasattr(progress, "cell_steps"):
+                    progress.cell_steps(c.key, n)
             progress.update(running=len(running), running_steps=steps)
 
         run_jobs([job(c) for c in cells], self.workers, on_done, on_start=on_start,

@@ -24,8 +24,9 @@ from bench.lock import die_with_parent
 from bench.signals import interrupt_once, stop_processes
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``."""
+def parse_seeds(text: str, flag: str = "--seeds", unique: bool = False) -> list[int]:
+    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``.  ``flag`` names the input in errors; ``unique``:
+    a seed named twice is an error (a grid), else the seeds are deduplicated (``bench train``)."""
     seeds: list[int] = []
     try:
         for part in str(text).split(","):
@@ -38,9 +39,12 @@ def parse_seeds(text: str) -> list[int]:
             elif part:
                 seeds.append(int(part))
     except ValueError:
-        raise UserError(f"--seeds must look like 0-4 or 0,2,5, got '{text}'") from None
+        raise UserError(f"{flag} must look like 0-4 or 0,2,5, got '{text}'") from None
     if not seeds or min(seeds) < 0:
-        raise UserError(f"--seeds must name non-negative seeds, got '{text}'")
+        raise UserError(f"{flag} must name non-negative seeds, got '{text}'")
+    twice = sorted({s for s in seeds if seeds.count(s) > 1})
+    if unique and twice:
+        raise UserError(f"{flag} names seed {twice[0]} more than once ('{text}'); name each seed once")
     return sorted(set(seeds))
 
 

@@ -18,8 +18,9 @@ from typing import Any
 from bench.errors import UserError
 from bench.grid.spec import Grid, budget_note
 from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_state, driver_alive,
-                              evaluated_episodes, mark_failed, read_grid_manifest, this_driver,
-                              write_grid_manifest)
+                              evaluated_episodes, mark_failed, read_grid_manifest, record_attempt, record_found,
+                              this_driver, write_grid_manifest)
+from bench.lock import FOLDER_LOCK, exclusive
 
 
 @dataclass
@@ -100,14 +101,27 @@ def status_lines(grid: Grid, out: Path) -> list[str]:
         s = c.state
         group = {"done": "done", "running": "running", "failed": "failed"}.get(s.status, "left")
         counts[group] += 1
-        steps += min(s.steps_done, c.budget)
+        done = cell_steps(c)
+        steps += done
         note = {"interrupted": f" (interrupted; {'resumes from checkpoint' if s.checkpoint else 'restarts'})",
                 "failed": f" ({s.error})" if s.error else ""}.get(s.status, "")
-        lines.append(f"  {c.label:<34} {s.status:<11} {s.steps_done:>9,}/{c.budget:,} steps{note}")
+        lines.append(f"  {c.label:<34} {s.status:<11} {done:>9,}/{c.budget:,} steps{note}")
     total = sum(c.budget for c in cells)
     lines.append(f"done {counts['done']}, running {counts['running']}, failed {counts['failed']}, "
                  f"left {counts['left']} of {len(cells)} cells; {steps:,}/{total:,} steps")
     return lines
+
+
+def cell_steps(cell: Cell) -> int:
+    """The steps a cell has done, counted as the live line counts them: a running cell's from its
+    Monitor files (its manifest says only its last checkpoint), any other's from its manifest."""
+    from bench.grid.engines import running_steps
+    from bench.train import run_dir_for
+
+    steps = min(cell.state.steps_done, cell.budget)
+    if cell.state.status == "running":
+        steps = max(steps, running_steps(run_dir_for(cell.spec), cell.budget))
+    return steps
 
 
 # ----------------------------------------------------------------------------- run
@@ -127,8 +141,6 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
              quiet: bool = False, stream=None) -> int:
     """Train and evaluate what the grid still needs, then write the tables; the exit status back."""
     from bench.io import ensure_writable_dir
-    from bench.progress import Progress
-    from bench.provenance import host_info, now_iso
 
     stream = stream or sys.stdout
     if workers < 1:
@@ -137,13 +149,21 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
         raise UserError(f"--retries must be >= 0, got {retries}")
     commit, dirty = check_tree(allow_dirty)
     out, report = Path(out), Path(report)
+    read_grid_manifest(out)  # a corrupt grid.json is an error before anything is created
+    ensure_writable_dir(out, "--out")
+    with exclusive(out / FOLDER_LOCK, str(out)):  # one driver per grid folder, for the whole run
+        return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, address, force, quiet, stream)
+
+
+def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, workers: int, retries: int, engine: str,
+                address: str | None, force: bool, quiet: bool, stream) -> int:
+    from bench.grid.eta import GridProgress
+    from bench.io import ensure_writable_dir
+    from bench.provenance import host_info, now_iso
+
     previous = read_grid_manifest(out)
-    if driver_alive(previous):
-        raise UserError(f"another `bench grid` (pid {previous['driver']['pid']}) is running on '{out}'; "
-                        f"wait for it or stop it first")
     cells = plan(grid, out, force=force)
     runner = _engine(engine, address, workers)  # fails fast (ray missing, cluster unreachable)
-    ensure_writable_dir(out, "--out")
     ensure_writable_dir(report, "--report")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
@@ -157,6 +177,9 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
         gm.setdefault("other_commits", [])
         if commit not in gm["other_commits"]:
             gm["other_commits"].append(commit)
+    for c in cells:
+        if c.action == "skip":
+            record_found(gm, c.key, c.state)
     write_grid_manifest(out, gm)
 
     todo = [c for c in cells if c.action != "skip"]
@@ -171,10 +194,14 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
         f"worker(s); out {out}")
 
     failures: dict[str, str] = {}
-    progress = Progress(len(cells), total_steps=sum(c.budget for c in cells), unit="cells", quiet=quiet,
-                        stream=stream)
+    progress = GridProgress(len(cells), total_steps=sum(c.budget for c in cells), unit="cells", quiet=quiet,
+                            stream=stream, workers=workers)
     done_steps = sum(c.budget for c in cells if c.action in ("skip", "evaluate"))
     progress.skip(len(cells) - len(todo), steps=done_steps)  # cells to evaluate only: steps done, cell not
+    for c in todo:
+        start = c.budget if c.action == "evaluate" else (0 if c.action in ("train", "restart") else
+                                                         min(c.state.steps_done, c.budget))
+        progress.plan(c.key, c.spec.algo, c.budget, start)
     try:
         with progress:
             runner.run(todo, grid.test_episodes, retries, progress, failures, gm)
@@ -214,10 +241,10 @@ def handle_result(cell: Cell, ok: bool, payload: Any, retries: int, progress, fa
     """Count a finished cell; return the retry cell when it failed for a retryable reason."""
     from bench.train import run_dir_for
 
-    entry = gm.setdefault("cells", {}).setdefault(cell.key, {"attempts": 0})
-    entry["attempts"] = int(entry.get("attempts", 0)) + 1
+    if hasattr(progress, "cell_done"):
+        progress.cell_done(cell.key)
     if ok:
-        entry.update(status=payload.get("status"), error=None)
+        record_attempt(gm, cell.key, cell.action, payload.get("status"), None, payload.get("steps_done"))
         failures.pop(cell.key, None)
         progress.finish(finished_line(cell, payload), steps=0 if cell.action == "evaluate" else cell.budget)
         return None
@@ -225,7 +252,7 @@ def handle_result(cell: Cell, ok: bool, payload: Any, retries: int, progress, fa
     rd = run_dir_for(cell.spec)
     if error.startswith("worker "):
         mark_failed(rd, cell.spec, error)
-    entry.update(status="failed", error=error)
+    record_attempt(gm, cell.key, cell.action, "failed", error)
     retryable = not error.startswith("error: ")
     if retryable and cell.attempt <= retries:
         progress.line(f"{cell.label}: FAILED ({error}); retry {cell.attempt}/{retries}")
@@ -282,15 +309,18 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
         elif grid.test_episodes:
             skipped.append((str(rd), "no test episodes"))
     episodes = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    if grid.test_episodes:
-        write_tables(episodes, report, skipped)
     notes = budget_note(grid)
     kind = ("a SMOKE budget, not a benchmark result: it measures warm-up, not the algorithms"
             if grid.smoke_budget else "the grid's budget")
     from bench.io import atomic_write_text
+    from bench.tables import staged
 
-    atomic_write_text(report / "grid_budget.md", f"Budget of grid {grid.name}: {kind}\n\n"
-                      + "".join(f"* {line}\n" for line in notes))
+    # the whole set (tables and grid_budget.md) through one staging folder, under the report folder's lock
+    with exclusive(report / FOLDER_LOCK, str(report), "--report"), staged(report) as staging:
+        if grid.test_episodes:
+            write_tables(episodes, staging, skipped)
+        atomic_write_text(staging / "grid_budget.md", f"Budget of grid {grid.name}: {kind}\n\n"
+                          + "".join(f"* {line}\n" for line in notes))
     if len(episodes):
         say("")
         say(aggregate_table(episodes).to_markdown(index=False, floatfmt=".1f"))

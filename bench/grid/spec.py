@@ -144,7 +144,7 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
         raise UserError(f"'eval' in {where} must be a mapping with keys freq, episodes; fix the file")
     grid = Grid(name=name, envs=tuple(_names(data["envs"], "envs", where)),
                 algos=tuple(_names(data["algos"], "algos", where)),
-                seeds=tuple(_seeds(data.get("seeds", "0-1"))),
+                seeds=tuple(_seeds(data.get("seeds", "0-1"), where)),
                 timesteps=data["timesteps"], budgets=dict(data.get("budgets") or {}),
                 preset=str(data.get("preset") or "tuned"), overrides=dict(data.get("overrides") or {}),
                 algo_overrides={str(k): dict(v or {}) for k, v in (data.get("algo_overrides") or {}).items()},
@@ -158,11 +158,17 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
 def validate(grid: Grid) -> Grid:
     """Check every name, budget and key against the registries; canonical names back."""
     from bench.config import algo_schema, resolve_hyperparams
+    from bench.config import validate as validate_layer
     from bench.registry import get_algo, get_env
 
     where = f"grid '{grid.source or grid.name}'"
     envs = tuple(get_env(e).id for e in grid.envs)
     algos = tuple(get_algo(a).name for a in grid.algos)
+    for key, names in (("envs", envs), ("algos", algos), ("seeds", grid.seeds)):
+        twice = sorted({str(n) for n in names if list(names).count(n) > 1})
+        if twice:
+            raise UserError(f"{where} names {key[:-1]} {twice[0]} more than once in '{key}'; name each "
+                            f"{key[:-1]} once (a repeated cell would be trained and counted twice)")
     for e in envs:
         for a in algos:
             get_algo(a).check_env(get_env(e))
@@ -187,6 +193,8 @@ def validate(grid: Grid) -> Grid:
             raise UserError(f"algo_overrides.{algo} in {where} names no algorithm of the grid "
                             f"({', '.join(algos)}); fix the file")
     grid = replace(grid, envs=envs, algos=algos)
+    for a in algos:  # the grid's own overrides, named as the grid's (not as --set) when out of range
+        validate_layer(a, grid.cell_overrides(a), f"overrides of {where}")
     for e in envs:
         for a in algos:
             resolve_hyperparams(a, e, grid.preset, None, grid.cell_overrides(a))
@@ -201,12 +209,12 @@ def _names(value: Any, key: str, where: str) -> list[str]:
     return value
 
 
-def _seeds(value: Any) -> list[int]:
+def _seeds(value: Any, where: str = "the grid file") -> list[int]:
     from bench.grid.pool import parse_seeds
 
     if isinstance(value, list):
         value = ",".join(str(v) for v in value)
-    return parse_seeds(str(value))
+    return parse_seeds(str(value), flag=f"'seeds' in {where}", unique=True)
 
 
 def _positive(value: Any, key: str, where: str, allow_zero: bool = False) -> None:
@@ -221,19 +229,31 @@ def budget_note(grid: Grid) -> list[str]:
     from bench.config import resolve_hyperparams
     from bench.registry import get_algo
 
+    from bench.train import rounded_budget
+
     lines = []
     for env in grid.envs:
         for algo in grid.algos:
-            t = grid.budget(env, algo)
+            asked = grid.budget(env, algo)
             hp = resolve_hyperparams(algo, env, grid.preset, None, grid.cell_overrides(algo))
+            t = rounded_budget(get_algo(algo), hp, asked)  # what the cells train: whole rollouts / vector steps
+            steps = f"{t} steps" + (f" ({asked} asked, rounded up to whole {_chunk(get_algo(algo), hp)})"
+                                    if t != asked else "")
             if get_algo(algo).kind == "on_policy" and hp.get("n_steps"):
                 rollout = int(hp["n_steps"]) * int(hp.get("n_envs") or 1)
-                lines.append(f"{env} {algo}: {t} steps = {math.ceil(t / rollout)} policy updates "
+                lines.append(f"{env} {algo}: {steps} = {math.ceil(t / rollout)} policy updates "
                              f"(rollouts of {rollout} steps)")
             elif "learning_starts" in hp:
                 ls = int(hp["learning_starts"])
-                lines.append(f"{env} {algo}: {t} steps = {min(t, ls)} random steps before learning starts, "
+                lines.append(f"{env} {algo}: {steps} = {min(t, ls)} random steps before learning starts, "
                              f"{max(0, t - ls)} with gradient updates")
             else:
-                lines.append(f"{env} {algo}: {t} steps")
+                lines.append(f"{env} {algo}: {steps}")
     return lines
+
+
+def _chunk(algo, hp: dict[str, Any]) -> str:
+    n_envs = int(hp.get("n_envs") or 1)
+    if algo.kind == "on_policy":
+        return f"rollouts of {int(hp.get('n_steps') or 1) * n_envs} steps"
+    return f"vector steps of {n_envs} envs"

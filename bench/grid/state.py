@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bench.errors import UserError
 from bench.io import atomic_write_json, read_json
 
 GRID_MANIFEST = "grid.json"
@@ -83,12 +84,49 @@ def mark_failed(run_dir: Path, spec, error: str) -> None:
 
 # ------------------------------------------------------------------- grid manifest
 def read_grid_manifest(out: Path) -> dict[str, Any] | None:
+    """``<out>/grid.json``, or None when there is none.  One that is there but unreadable (truncated,
+    not a JSON object) is a :class:`UserError`: starting a fresh record over it would lose the grid's
+    provenance (its first commit, its dirty flag, every session) without a word."""
     path = Path(out) / GRID_MANIFEST
+    if not path.exists():
+        return None
+    if path.is_dir():
+        raise UserError(f"'{path}' is a folder, not the grid's {GRID_MANIFEST}; move it away")
     try:
         data = read_json(path)
-        return data if isinstance(data, dict) else None
-    except (OSError, ValueError):
-        return None
+        if not isinstance(data, dict):
+            raise ValueError(f"it holds a {type(data).__name__}, not a JSON object")
+    except (OSError, ValueError) as exc:
+        raise UserError(f"grid manifest '{path}' is unreadable ({' '.join(str(exc).split())[:120]}); restore it "
+                        f"(e.g. `git checkout -- {path}`), or move it away to start a new record of this grid "
+                        f"(its run folders are kept and complete cells are skipped)") from None
+    return data
+
+
+def record_attempt(gm: dict[str, Any], key: str, action: str, status: str | None, error: str | None,
+                   steps_done: int | None = None) -> dict[str, Any]:
+    """Add one attempt of cell ``key`` to the grid manifest: ``cells[key]`` keeps the latest status,
+    the attempt count and, in ``history``, every attempt of every session (the session's index in
+    ``sessions``).  Entries written before ``history`` existed keep their fields."""
+    from bench.provenance import now_iso
+
+    entry = gm.setdefault("cells", {}).setdefault(key, {"attempts": 0})
+    entry["attempts"] = int(entry.get("attempts", 0)) + 1
+    entry.update(status=status, error=error)
+    entry.setdefault("history", []).append(
+        {"session": len(gm.get("sessions", [])) - 1, "action": action, "finished": now_iso(), "status": status,
+         "error": error, "steps_done": steps_done})
+    return entry
+
+
+def record_found(gm: dict[str, Any], key: str, state: "CellState") -> None:
+    """A cell found complete in its run folder that the grid manifest does not list yet (a record
+    started afresh, or cells trained by an older version): listed, with no attempt of this grid."""
+    cells = gm.setdefault("cells", {})
+    if key not in cells:
+        cells[key] = {"attempts": 0, "status": (state.manifest or {}).get("status", "complete"), "error": None,
+                      "history": [], "found": f"complete in its run folder at {state.steps_done} steps when "
+                                              f"session {len(gm.get('sessions', [])) - 1} started"}
 
 
 def write_grid_manifest(out: Path, data: dict[str, Any]) -> None:
