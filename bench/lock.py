@@ -70,7 +70,7 @@ def _describe(holder: dict | None) -> str:
     return f"PID {holder.get('pid')} on {holder.get('host')}, since {holder.get('since')}{cmd}"
 
 
-def _pid_alive(pid) -> bool:
+def pid_alive(pid) -> bool:
     try:
         os.kill(int(pid), 0)
     except ProcessLookupError:
@@ -107,7 +107,7 @@ def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None
     try:
         stale = holder_of(lock)
         if stale and not (stale.get("pid") == os.getpid() and stale.get("host") == socket.gethostname()):
-            gone = ("that process is gone" if stale.get("host") != socket.gethostname() or not _pid_alive(stale.get("pid"))
+            gone = ("that process is gone" if stale.get("host") != socket.gethostname() or not pid_alive(stale.get("pid"))
                     else "it no longer holds the lock")
             print(f"warning: took over the lock of '{what}' left by {_describe(stale)} ({gone}; it ended without "
                   f"releasing it); what it was writing is checked as usual", file=sys.stderr, flush=True)

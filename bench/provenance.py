@@ -13,7 +13,11 @@ from importlib import metadata
 from pathlib import Path
 
 PACKAGES = ("locomotion-bench", "stable-baselines3", "sb3-contrib", "torch", "gymnasium", "mujoco",
-            "box2d", "numpy", "optuna", "pandas", "rliable", "cmaes")
+            "box2d", "numpy", "optuna", "pandas", "rliable", "cmaes", "cloudpickle")
+# cloudpickle: SB3 pickles a model's non-tensor attributes (schedules, spaces) with it into model.zip
+PACKAGE_DIRS = ("bench", "envs", "studies")
+"""The suite's package folders: an untracked file there (a preset, a grid, a module) changes what runs,
+so it makes the tree dirty; untracked files elsewhere (notes, outputs) do not."""
 
 
 def package_versions() -> dict[str, str]:
@@ -26,14 +30,21 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-def git_commit() -> str | None:
-    """The suite's git commit (with ``-dirty`` when the tree has changes), if known."""
-    root = Path(__file__).resolve().parent.parent
+def git_commit(root: Path | None = None) -> str | None:
+    """The suite's git commit (with ``-dirty`` when the tree has changes), if known.
+
+    Dirty: a change to any tracked file, or an untracked (not ignored) file under
+    :data:`PACKAGE_DIRS`, which the recorded commit could not reproduce.  ``root``: the tree
+    (default: this suite's)."""
+    root = Path(root) if root is not None else Path(__file__).resolve().parent.parent
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
                              timeout=5, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=5).stdout.strip()
+        tracked = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                                 capture_output=True, text=True, timeout=5).stdout.strip()
+        untracked = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", "--",
+                                    *PACKAGE_DIRS], cwd=root, capture_output=True, text=True, timeout=5).stdout
+        dirty = tracked or any(line.startswith("??") for line in untracked.splitlines())
         return sha + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return None

@@ -21,13 +21,15 @@ episodes finished by the checkpoint, so no steps are counted twice.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import shutil
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -87,6 +89,8 @@ def _check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
                         f"got {spec.checkpoint_minutes}")
     if spec.seed < 0:
         raise UserError(f"--seed must be >= 0, got {spec.seed}")
+    if not isinstance(spec.torch_threads, int) or spec.torch_threads < 1:
+        raise UserError(f"--threads must be an integer >= 1 (torch threads of the run), got {spec.torch_threads}")
     hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
     if spec.tensorboard:
         _check_tensorboard()
@@ -191,6 +195,12 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     with exclusive(lock, str(run_dir)):  # one writer per run folder, for the whole session
         try:
             return _train_locked(spec, run_dir, env_entry, algo_entry, hp, on_eval, extra_manifest)
+        except OSError as exc:
+            if exc.errno != errno.ENOSPC:
+                raise
+            raise UserError(f"no space left on the device of '{run_dir}' (writing {exc.filename or 'a file'}); "
+                            f"its manifest says failed at its last checkpoint: free some space and pass --resume "
+                            f"to continue it") from None
         finally:
             if not run_dir.exists():  # nothing trained (a failed build): leave no folder behind
                 discard(lock)
@@ -210,7 +220,7 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         evals = pd.read_csv(run_dir / "eval.csv") if (run_dir / "eval.csv").is_file() else pd.DataFrame()
         return TrainResult(run_dir, old, evals)
     _warn_before_learning(algo_entry, hp, spec.timesteps)
-    torch.set_num_threads(max(1, spec.torch_threads))
+    torch.set_num_threads(spec.torch_threads)
 
     eval_freq = env_entry.eval_freq if spec.eval_freq is None else spec.eval_freq
     eval_episodes = spec.eval_episodes or env_entry.eval_episodes
@@ -248,7 +258,10 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         manifest["wall_time_s"] = round(wall_base + elapsed, 3)
         n = steps - start_steps
         manifest["steps_per_s"] = round(n / elapsed, 2) if elapsed > 0 and n > 0 else None
-        atomic_write_json(run_dir / MANIFEST, manifest)
+        if status == "running":
+            atomic_write_json(run_dir / MANIFEST, manifest)
+        else:
+            _write_final_manifest(run_dir / MANIFEST, manifest)
 
     def end_session(status: str, steps: int, **extra: Any) -> None:
         session.update(finished=now_iso(), status=status, steps=int(model.num_timesteps) - start_steps)
@@ -299,18 +312,47 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         train_env.close()
         eval_env.close()
 
-    checkpoint()
-    shutil.copyfile(ckpt / "model.zip", run_dir / ".model.zip.tmp")
-    os.replace(run_dir / ".model.zip.tmp", run_dir / "model.zip")
-    if (ckpt / "vecnormalize.pkl").is_file():
-        shutil.copyfile(ckpt / "vecnormalize.pkl", run_dir / ".vecnormalize.pkl.tmp")
-        os.replace(run_dir / ".vecnormalize.pkl.tmp", run_dir / "vecnormalize.pkl")
+    try:  # the final checkpoint and model (a full disk here must not leave the manifest `running`)
+        checkpoint()
+        for name in ("model.zip", "vecnormalize.pkl"):
+            if (ckpt / name).is_file():
+                with atomic_path(run_dir / name) as tmp:
+                    shutil.copyfile(ckpt / name, tmp)
+    except BaseException as exc:
+        end_session("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed",
+                    int(manifest["checkpoint_steps"]), error=repr(exc))
+        raise
     manifest.pop("error", None)
     end_session("stopped" if stopped else "complete", int(model.num_timesteps),
                 finished=now_iso(), eval_time_s=round(evaluation.eval_time, 3))
     extra = [SUCCESS_COLUMN] if any(SUCCESS_COLUMN in r for r in rows) else []
     evals = pd.DataFrame(rows, columns=EVAL_COLUMNS + extra)
     return TrainResult(run_dir, dict(manifest), evals, stopped=stopped)
+
+
+def _write_final_manifest(path: Path, manifest: dict[str, Any]) -> None:
+    """The manifest of a session's end, atomically; on a full disk (no room for the temporary
+    copy) written over the old file in place, padded with spaces to its size, when it fits in
+    it: a run whose disk filled up then still says ``failed`` and why, not ``running``.  Hand-written:
+    no library rewrites a file without allocating."""
+    import json
+
+    try:
+        atomic_write_json(path, manifest)
+        return
+    except OSError as exc:
+        if exc.errno != errno.ENOSPC or not path.is_file():
+            raise
+        size = path.stat().st_size
+        for indent in (2, None):
+            text = json.dumps(manifest, indent=indent, default=str).encode()
+            if len(text) <= size:
+                with open(path, "r+b") as fh:  # the file's own blocks: nothing new to allocate
+                    fh.write(text + b" " * (size - len(text)))
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                return
+        raise
 
 
 def _first_missing(path: Path) -> Path | None:
@@ -417,25 +459,42 @@ def _build(spec: RunSpec, env_entry: EnvEntry, algo_entry: AlgoEntry, hp: dict[s
     ckpt = run_dir / "checkpoints"
     cls = algo_entry.load_class()
     train_env = make_train_env(env_entry, algo_entry, hp, run_dir, resume)
-    train_env = wrap_normalize(train_env, hp, ckpt / "vecnormalize.pkl" if resume else None, training=True)
+    with _checkpoint_file(run_dir, ckpt / "vecnormalize.pkl", active=resume):
+        train_env = wrap_normalize(train_env, hp, ckpt / "vecnormalize.pkl" if resume else None, training=True)
     eval_env = wrap_normalize(make_eval_env(env_entry, algo_entry, hp), hp, None, training=False)
     action_dim = int(np.prod(train_env.action_space.shape)) if train_env.action_space.shape else None
     kwargs = model_kwargs(spec.algo, hp, action_dim)
     if spec.tensorboard:
         kwargs["tensorboard_log"] = _tensorboard_dir(run_dir)
     if resume:
-        model = cls.load(str(ckpt / "model.zip"), env=train_env, device="cpu",
-                         tensorboard_log=kwargs.get("tensorboard_log"))
+        with _checkpoint_file(run_dir, ckpt / "model.zip"):
+            model = cls.load(str(ckpt / "model.zip"), env=train_env, device="cpu",
+                             tensorboard_log=kwargs.get("tensorboard_log"))
         model.set_random_seed(spec.seed + start_steps)
         if algo_entry.kind == "off_policy" and (ckpt / REPLAY_BUFFER).is_file():
-            load_replay_buffer(model.replay_buffer, ckpt / REPLAY_BUFFER)
+            with _checkpoint_file(run_dir, ckpt / REPLAY_BUFFER):
+                load_replay_buffer(model.replay_buffer, ckpt / REPLAY_BUFFER)
         elif algo_entry.kind == "off_policy" and (ckpt / "replay_buffer.pkl").is_file():
-            model.load_replay_buffer(str(ckpt / "replay_buffer.pkl"))  # run folders written before the .npz
+            with _checkpoint_file(run_dir, ckpt / "replay_buffer.pkl"):  # run folders written before the .npz
+                model.load_replay_buffer(str(ckpt / "replay_buffer.pkl"))
         if "action_noise" in kwargs:
             model.action_noise = kwargs["action_noise"]
     else:
         model = cls(hp["policy"], train_env, seed=spec.seed, device="cpu", verbose=0, **kwargs)
     return model, train_env, eval_env
+
+
+@contextmanager
+def _checkpoint_file(run_dir: Path, path: Path, active: bool = True) -> Iterator[None]:
+    """A checkpoint file that does not load is a corrupt checkpoint, not bad hyperparameters."""
+    try:
+        yield
+    except Exception as exc:  # noqa: BLE001 - zipfile, pickle, numpy, torch: each fails its own way
+        if not active or isinstance(exc, UserError):
+            raise
+        raise UserError(f"cannot resume '{run_dir}': its checkpoint {path.relative_to(run_dir)} does not load "
+                        f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]}), so the checkpoint is corrupt; "
+                        f"pass --force instead of --resume to start the run again from step 0") from None
 
 
 def _check_tensorboard() -> None:

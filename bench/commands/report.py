@@ -88,6 +88,9 @@ def run(args) -> int:
 
     episodes = False if args.no_episodes else args.episodes
     runs = Path(args.runs) if args.runs is not None else default_results()
+    if episodes is not False:
+        recover_episode_tables(runs, episodes)
+    out = Path(args.out) if args.out else output_root() / "reports"
     from bench.progress import Progress
 
     with Progress(total=len(REPORT_STAGES), unit="stages", quiet=args.quiet) as progress:
@@ -97,10 +100,39 @@ def run(args) -> int:
                              on_stage=lambda name, secs: progress.finish(f"report: {name} in {secs:.1f} s"))
     rep.settings["videos"] = args.videos
     print(rep.score_source)
-    written = write_report(rep, args.out or output_root() / "reports")
+    written = _write_staged(rep, out, write_report)
     n_prob = len(rep.tables["problems"])
     print(f"wrote {written['report'][0]} and {written['report'][1]} "
           f"({len(written['figures'])} figure files, {len(written['tables'])} tables); "
           f"{len(rep.tables['runs'])} runs used, {n_prob} missing/broken listed; "
           f"{rep.timings['total_compute'] + rep.timings['write']:.1f} s")
     return 0
+
+
+def recover_episode_tables(runs, episodes) -> None:
+    """Finish an interrupted ``bench evaluate`` swap in the folder(s) the episodes table may come
+    from (``--episodes``' folder, or each default candidate's) before the report reads it, under
+    that folder's lock: a half-swapped set would pair new episodes with old tables."""
+    from pathlib import Path
+
+    from bench.lock import FOLDER_LOCK, exclusive
+    from bench.report.data import episode_candidates
+    from bench.tables import recover, staging_folders
+
+    paths = [Path(episodes)] if episodes else episode_candidates(runs)
+    for folder in dict.fromkeys(p.parent for p in paths):
+        if staging_folders(folder):
+            with exclusive(folder / FOLDER_LOCK, str(folder)):
+                for staging in recover(folder):
+                    print(f"finished the interrupted table swap {staging.name} in {folder}/ before reading it")
+
+
+def _write_staged(rep, out, write_report) -> dict:
+    """The report's files (report.md, report.html, figures/, tables/, videos/) written into a staging
+    folder and swapped into ``out`` as one set (:func:`bench.tables.staged`), under ``out``'s lock."""
+    from bench.lock import FOLDER_LOCK, exclusive
+    from bench.tables import staged
+
+    with exclusive(out / FOLDER_LOCK, str(out)), staged(out, kind="report") as staging:
+        written = write_report(rep, staging)
+    return {kind: [out / p.relative_to(staging) for p in paths] for kind, paths in written.items()}

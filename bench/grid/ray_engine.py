@@ -75,7 +75,7 @@ def pack(folder: Path, skip: tuple[str, ...] = ("checkpoints",)) -> bytes:
     with tarfile.open(fileobj=buf, mode="w:gz") as tar:
         for path in sorted(Path(folder).rglob("*")):
             rel = path.relative_to(folder)
-            if rel.parts[0] in skip or not path.is_file():
+            if rel.parts[0] in skip or not path.is_file() or path.name.endswith(".lock"):
                 continue
             tar.add(path, arcname=str(rel))
     return buf.getvalue()
@@ -107,6 +107,24 @@ def install_folder(data: bytes, dest: Path) -> None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
+SCRATCH_PREFIX = "bench-cell-"
+
+
+def remove_stale_scratch(root: Path | None = None) -> list[Path]:
+    """Remove the scratch folders of cell tasks that died on this host (a killed Ray worker skips
+    its ``finally``): ``bench-cell-<host>-<pid>-*`` whose process is gone.  Run by every cell task."""
+    from bench.lock import pid_alive
+
+    root = Path(root or tempfile.gettempdir())
+    removed = []
+    for path in root.glob(f"{SCRATCH_PREFIX}{socket.gethostname()}-*"):
+        pid = path.name[len(SCRATCH_PREFIX) + len(socket.gethostname()) + 1:].split("-", 1)[0]
+        if path.is_dir() and pid.isdigit() and int(pid) != os.getpid() and not pid_alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 def cell_task(spec, test_episodes: int, train: bool, folder: bytes | None) -> tuple[dict[str, Any], bytes]:
     """Runs on a Ray worker: the cell in a scratch folder; (summary, run folder archive) back."""
     from dataclasses import replace
@@ -115,7 +133,8 @@ def cell_task(spec, test_episodes: int, train: bool, folder: bytes | None) -> tu
     from bench.grid.cell import run_cell
     from bench.train import run_dir_for
 
-    scratch = Path(tempfile.mkdtemp(prefix="bench-cell-"))
+    remove_stale_scratch()
+    scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{socket.gethostname()}-{os.getpid()}-"))
     try:
         spec = replace(spec, out=scratch, torch_threads=1, progress=False)
         rd = run_dir_for(spec)

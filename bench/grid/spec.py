@@ -116,6 +116,9 @@ def load_grid(name_or_path: str | Path) -> Grid:
             hint = f"did you mean {', '.join(close)}? " if close else ""
             raise UserError(f"unknown grid '{text}': {hint}use one of {', '.join(shipped_grids())} "
                             f"or the path of a grid YAML file")
+    if path.is_dir():
+        raise UserError(f"grid file '{path}' is a folder, not a YAML file; pass a shipped grid name "
+                        f"({', '.join(shipped_grids())}) or the path of a grid YAML file")
     if not path.is_file():
         raise UserError(f"grid file '{path}' does not exist; pass a shipped grid name "
                         f"({', '.join(shipped_grids())}) or an existing YAML file")

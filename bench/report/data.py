@@ -113,6 +113,19 @@ def _read_manifest(run_dir: Path) -> tuple[dict | None, str | None]:
     return manifest, None
 
 
+def _unknown_entry(env: str, algo: str) -> str | None:
+    """Why a manifest's env or algorithm is not one the suite knows (None when both are):
+    its scores could not be normalised, its budget not read, its model not loaded."""
+    from bench.registry import get_algo, get_env
+
+    for lookup, name, what in ((get_env, env, "env"), (get_algo, algo, "algorithm")):
+        try:
+            lookup(name)
+        except UserError as exc:
+            return f"manifest names an unknown {what} ({' '.join(str(exc).split())[:160]})"
+    return None
+
+
 def _read_eval(run_dir: Path):
     import numpy as np
     import pandas as pd
@@ -173,6 +186,10 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
             problems.append((rel, p_env, p_algo, p_seed, "broken", err))
             continue
         env, algo, seed = str(manifest["env"]), str(manifest["algo"]), manifest["seed"]
+        unknown = _unknown_entry(env, algo)
+        if unknown:
+            problems.append((rel, env, algo, seed, "broken", unknown))
+            continue
         status = manifest.get("status")
         if status not in COUNTED_STATUSES and not (include_incomplete and status == "running"):
             steps = manifest.get("steps_done")
