@@ -91,6 +91,7 @@ def run(args) -> int:
     if episodes is not False:
         recover_episode_tables(runs, episodes)
     out = Path(args.out) if args.out else output_root() / "reports"
+    _check_not_held(out)  # another writer of --out: stop now, not after computing the report
     from bench.progress import Progress
 
     with Progress(total=len(REPORT_STAGES), unit="stages", quiet=args.quiet) as progress:
@@ -125,6 +126,14 @@ def recover_episode_tables(runs, episodes) -> None:
             with exclusive(folder / FOLDER_LOCK, str(folder)):
                 for staging in recover(folder):
                     print(f"finished the interrupted table swap {staging.name} in {folder}/ before reading it")
+
+
+def _check_not_held(out) -> None:
+    from bench.lock import FOLDER_LOCK, exclusive
+
+    if (out / FOLDER_LOCK).exists():
+        with exclusive(out / FOLDER_LOCK, str(out)):
+            pass
 
 
 def _write_staged(rep, out, write_report) -> dict:
