@@ -309,3 +309,30 @@ def test_eval_csv_has_no_success_column_for_envs_without_it(tmp_path):
     res = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=128, out=tmp_path,
                         overrides={"n_steps": 64, "net_arch": [8]}, eval_freq=128, eval_episodes=1, progress=False))
     assert list(pd.read_csv(res.run_dir / "eval.csv").columns) == ["timesteps", "episode", "return", "length"]
+
+
+def test_captions_state_the_test_seeds_used(tmp_path, toy_runs):
+    """evaluate_runs(seed_base=...) wrote "test seeds 1000000+i" whatever the seeds."""
+    out = evaluate_runs(toy_runs / "results", episodes=1, out=tmp_path / "rep", progress=False, seed_base=500)
+    md = (tmp_path / "rep" / "test_rewards_ToyTarget-v0.md").read_text()
+    assert "test seeds 500+i;" in md and "1000000" not in md
+    assert len(out.episodes) == 3
+
+
+def test_report_skips_a_run_whose_manifest_names_an_unknown_env_or_algo(tmp_path, toy_runs):
+    """bench report read such runs (their scores could not be normalised, their models not loaded)."""
+    import json
+    import shutil
+
+    from bench.report.data import load_runs
+
+    root = tmp_path / "results"
+    shutil.copytree(toy_runs / "results", root)
+    for rel, key, value in (("ToyTarget-v0/ppo/seed1", "env", "Gone-v9"), ("ToyTarget-v0/a2c/seed0", "algo", "zzz")):
+        path = root / rel / "manifest.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), key: value}))
+    rs = load_runs(root)
+    broken = rs.problems[rs.problems["kind"] == "broken"].set_index("run_dir")["problem"]
+    assert broken["ToyTarget-v0/ppo/seed1"].startswith("manifest names an unknown env (unknown environment 'Gone-v9'")
+    assert broken["ToyTarget-v0/a2c/seed0"].startswith("manifest names an unknown algorithm (unknown algorithm 'zzz'")
+    assert "unknown" not in broken["ToyTarget-v0/ppo/seed0"]  # (trained without evaluations: no eval.csv)

@@ -389,3 +389,89 @@ def test_sigkilled_run_keeps_its_session_and_resumes(tmp_path):
     s = resumed.manifest["sessions"]
     assert [x["status"] for x in s] == ["killed", "complete"]
     assert s[0]["steps"] == ckpt and s[1]["from_steps"] == ckpt and "session" not in resumed.manifest
+
+
+# ------------------------------------------------------------------ issue 32's smaller items
+@pytest.mark.parametrize("threads", [0, -2])
+def test_threads_below_one_are_refused_not_recorded_falsely(tmp_path, threads):
+    """--threads 0 ran one thread and recorded 0."""
+    with pytest.raises(UserError, match=rf"--threads must be an integer >= 1 .*got {threads}"):
+        train(_spec(tmp_path, torch_threads=threads))
+    assert not (tmp_path / "runs").exists()
+
+
+def test_corrupt_checkpoint_on_resume_says_so_and_points_at_force(tmp_path):
+    """It said "fix the hyperparameters or the env"."""
+    def stop(step, returns):
+        return step < 256
+
+    train(_spec(tmp_path, timesteps=1024), on_eval=stop)
+    rd = tmp_path / "runs/ToyTarget-v0/ppo/seed0"
+    (rd / "checkpoints" / "model.zip").write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(UserError, match=r"its checkpoint checkpoints/model.zip does not load \(.*\), so the "
+                                        r"checkpoint is corrupt; pass --force instead of --resume") as err:
+        train(_spec(tmp_path, timesteps=1024, resume=True))
+    assert "hyperparameters" not in str(err.value)
+    assert _manifest(rd)["status"] == "stopped"  # the run folder is left as it was
+
+
+def test_full_disk_marks_the_manifest_failed_and_says_so_in_one_line(tmp_path, monkeypatch):
+    """A full disk left the manifest `running` (and an OSError traceback): the checkpoint write
+    fails, the temporary copy of the manifest cannot be written either, the manifest is rewritten
+    in place as failed with the reason."""
+    import errno
+
+    import bench.train as train_mod
+
+    real_write = train_mod.atomic_write_json
+    full = {"on": False}
+
+    def write(path, data):
+        if full["on"]:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real_write(path, data)
+
+    def save_fails(self, path, *a, **k):
+        full["on"] = True  # the disk fills during the first checkpoint
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    from stable_baselines3 import PPO
+
+    monkeypatch.setattr(train_mod, "atomic_write_json", write)
+    monkeypatch.setattr(PPO, "save", save_fails)
+    with pytest.raises(UserError, match=r"no space left on the device of '.*seed0' \(writing .*model.zip.*\); its "
+                                        r"manifest says failed at its last checkpoint: free some space and pass "
+                                        r"--resume"):
+        train(_spec(tmp_path, timesteps=1024, eval_freq=0, checkpoint_freq=256))
+    m = _manifest(tmp_path / "runs/ToyTarget-v0/ppo/seed0")
+    assert m["status"] == "failed" and "No space left on device" in m["error"] and "session" not in m
+    assert m["sessions"][-1]["status"] == "failed" and m["checkpoint_steps"] == 0
+
+
+def test_manifest_records_cloudpickle_version(tmp_path):
+    import cloudpickle
+
+    m = train(_spec(tmp_path, timesteps=128, eval_freq=0)).manifest
+    assert m["versions"]["cloudpickle"] == cloudpickle.__version__
+
+
+def test_untracked_files_under_the_packages_make_the_tree_dirty(tmp_path):
+    """An untracked preset used by a grid left `dirty: false`."""
+    import subprocess
+
+    from bench.provenance import git_commit
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "a.py").write_text("x = 1\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    assert not git_commit(tmp_path).endswith("-dirty")
+    (tmp_path / "notes.txt").write_text("outside the packages: not part of what runs\n")
+    assert not git_commit(tmp_path).endswith("-dirty")
+    (tmp_path / "bench" / "hyperparams").mkdir()
+    (tmp_path / "bench" / "hyperparams" / "mine.yaml").write_text("envs: {}\n")
+    assert git_commit(tmp_path).endswith("-dirty")
