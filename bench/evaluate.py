@@ -32,6 +32,7 @@ beside old aggregates.  The tables themselves are
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import sys
@@ -428,7 +429,13 @@ def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, env
     if df.empty:
         df = pd.DataFrame(columns=FIXED_COLUMNS)
     budget = budget_table(manifests)
-    with staged(out) as staging:
-        names = [p.name for p in write_tables(df, staging, skipped, sweep_param=swept[0] if swept else None,
-                                              budget=budget, seed_base=seed_base)]
+    try:
+        with staged(out) as staging:
+            names = [p.name for p in write_tables(df, staging, skipped, sweep_param=swept[0] if swept else None,
+                                                  budget=budget, seed_base=seed_base)]
+    except OSError as exc:
+        if exc.errno != errno.ENOSPC:
+            raise
+        raise UserError(f"no space left on the device of '{out}' while writing the tables; the previous tables "
+                        f"there are untouched: free some space and run bench evaluate again") from None
     return EvalOutput(df, skipped, [out / n for n in names], budget)

@@ -336,3 +336,22 @@ def test_report_skips_a_run_whose_manifest_names_an_unknown_env_or_algo(tmp_path
     assert broken["ToyTarget-v0/ppo/seed1"].startswith("manifest names an unknown env (unknown environment 'Gone-v9'")
     assert broken["ToyTarget-v0/a2c/seed0"].startswith("manifest names an unknown algorithm (unknown algorithm 'zzz'")
     assert "unknown" not in broken["ToyTarget-v0/ppo/seed0"]  # (trained without evaluations: no eval.csv)
+
+
+def test_full_disk_while_writing_the_tables_keeps_the_previous_set(tmp_path, toy_runs, monkeypatch):
+    import errno
+
+    import bench.tables as T
+
+    rep = tmp_path / "rep"
+    first = evaluate_runs(toy_runs / "results", episodes=1, out=rep, progress=False)
+    old = {p.name: p.read_bytes() for p in first.files}
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(T, "aggregate_table", full)
+    with pytest.raises(UserError, match=r"no space left on the device of '.*rep' while writing the tables; the "
+                                        r"previous tables there are untouched"):
+        evaluate_runs(toy_runs / "results", episodes=2, out=rep, progress=False)
+    assert {p.name: p.read_bytes() for p in first.files} == old and T.staging_folders(rep) == []

@@ -143,7 +143,7 @@ def _wait_training(proc, out, n):
     """``n`` run folders under ``out`` with a checkpoint taken and still running."""
     def ready():
         rds = [rd for rd in cells(out) if manifest(rd).get("status") == "running"]
-        return rds if len(rds) >= n and any(manifest(rd).get("checkpoint_steps", 0) > 0 for rd in rds) else None
+        return rds if len(rds) >= n and all(manifest(rd).get("checkpoint_steps", 0) > 0 for rd in rds) else None
 
     def safe():
         try:
@@ -151,7 +151,7 @@ def _wait_training(proc, out, n):
         except (OSError, ValueError):
             return None
 
-    return wait_for(safe, 180, f"{n} cells training past a checkpoint")
+    return wait_for(safe, 240, f"{n} cells training past a checkpoint")
 
 
 def _no_survivor(workers):
@@ -183,7 +183,7 @@ def test_sigkilled_train_seeds_driver_leaves_no_worker_and_resume_is_exact(tmp_p
     killed = {rd.name: manifest(rd) for rd in cells(out)}
     assert any(m["status"] == "interrupted" for m in killed.values()), killed  # stopped by their SIGTERM
     again = run_bench(*args, "--resume", timeout=240)
-    assert again.returncode == 0, again.stdout + again.stderr
+    assert again.returncode == 0, (again.stdout + again.stderr, killed)
     base = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=4096, out=tmp_path / "base",
                          overrides=dict(TINY), eval_freq=1024, progress=False)).run_dir
     for rd in cells(out):
