@@ -106,16 +106,13 @@ def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None
                         f"choose a writable {flag}") from None
     try:
         stale = holder_of(lock)
-        if stale and not (stale.get("pid") == os.getpid() and stale.get("host") == socket.gethostname()):
-            gone = ("that process is gone" if stale.get("host") != socket.gethostname() or not pid_alive(stale.get("pid"))
+        here = socket.gethostname()
+        if stale and not (stale.get("pid") == os.getpid() and stale.get("host") == here):
+            gone = ("that process is gone" if stale.get("host") == here and not pid_alive(stale.get("pid"))
                     else "it no longer holds the lock")
             print(f"warning: took over the lock of '{what}' left by {_describe(stale)} ({gone}; it ended without "
                   f"releasing it); what it was writing is checked as usual", file=sys.stderr, flush=True)
-        from bench.io import atomic_write_json
-        from bench.provenance import command_line, now_iso
-
-        atomic_write_json(_holder_path(lock), {"pid": os.getpid(), "host": socket.gethostname(),
-                                               "since": now_iso(), "command": command_line()})
+        _record_holder(lock)
         yield
     finally:
         try:
@@ -123,6 +120,17 @@ def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None
         except OSError:
             pass
         flock.release()
+
+
+def _record_holder(lock: Path) -> None:
+    from bench.io import atomic_write_json
+    from bench.provenance import command_line, now_iso
+
+    try:
+        atomic_write_json(_holder_path(lock), {"pid": os.getpid(), "host": socket.gethostname(),
+                                               "since": now_iso(), "command": command_line()})
+    except OSError:  # a full disk: the lock holds all the same, only the message loses its detail
+        pass
 
 
 def discard(lock: Path | str) -> None:

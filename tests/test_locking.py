@@ -227,16 +227,18 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
 
     # SIGKILL right after the first file of the --tables swap is moved in: the next --tables finishes
     tables = out / "tables"
-    killed = run_bench(*args, "--tables", "--episodes", "1", env={"BENCH_TEST_KILL_SWAP_AFTER": "1"})
+    killed = run_bench(*args, "--tables", env={"BENCH_TEST_KILL_SWAP_AFTER": "1"})
     assert killed.returncode == -signal.SIGKILL
     staging, = staging_folders(tables)
     assert (staging / COMPLETE).is_file()
     assert len(pd.read_csv(tables / "aggregate.csv")) == 1
-    ok = run_bench(*args, "--tables", "--episodes", "1")
+    ok = run_bench(*args, "--tables")
     assert ok.returncode == 0, ok.stdout + ok.stderr
     assert staging_folders(tables) == []
     episodes, agg = pd.read_csv(tables / "episodes.csv"), pd.read_csv(tables / "aggregate.csv")
-    assert len(episodes) == 2 and agg["n_episodes"].tolist() == [2]  # one set: 1 episode x 2 cells
+    assert len(episodes) == 4 and agg["n_episodes"].tolist() == [4]  # one set: 2 episodes x 2 cells
+    assert sorted(json.loads((tables / ".evaluate-files.json").read_text())) == sorted(
+        p.name for p in tables.iterdir() if not p.name.startswith("."))
 
 
 def test_evaluate_swap_killed_between_renames_is_finished_by_report(tmp_path):
