@@ -225,18 +225,22 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
         assert entry["status"] == "complete" and entry["history"][-1]["session"] == 1
         assert entry["attempts"] == len(entry["history"])
 
-    # SIGKILL right after the first file of the --tables swap is moved in: the next --tables finishes
+    # SIGKILL right after the first file of a --tables swap is moved in (one cell's test episodes gone,
+    # so the new set differs): a new aggregate beside the old episodes; the next --tables finishes it
     tables = out / "tables"
+    (cells(out)[1] / "test_episodes.csv").unlink()
     killed = run_bench(*args, "--tables", env={"BENCH_TEST_KILL_SWAP_AFTER": "1"})
     assert killed.returncode == -signal.SIGKILL
     staging, = staging_folders(tables)
     assert (staging / COMPLETE).is_file()
-    assert len(pd.read_csv(tables / "aggregate.csv")) == 1
+    assert pd.read_csv(tables / "aggregate.csv")["n_episodes"].tolist() == [2]  # the new aggregate ...
+    assert len(pd.read_csv(tables / "episodes.csv")) == 4                    # ... beside the old episodes
     ok = run_bench(*args, "--tables")
     assert ok.returncode == 0, ok.stdout + ok.stderr
     assert staging_folders(tables) == []
     episodes, agg = pd.read_csv(tables / "episodes.csv"), pd.read_csv(tables / "aggregate.csv")
-    assert len(episodes) == 4 and agg["n_episodes"].tolist() == [4]  # one set: 2 episodes x 2 cells
+    assert len(episodes) == 2 and agg["n_episodes"].tolist() == [2]  # one set: 2 episodes of 1 cell
+    assert len(pd.read_csv(tables / "skipped.csv")) == 1
     assert sorted(json.loads((tables / ".evaluate-files.json").read_text())) == sorted(
         p.name for p in tables.iterdir() if not p.name.startswith("."))
 
