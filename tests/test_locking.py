@@ -264,5 +264,6 @@ def test_evaluate_swap_killed_between_renames_is_finished_by_report(tmp_path):
     assert len(episodes) == 6 and agg["n_episodes"].tolist() == [6]
     files = json.loads((rep / ".evaluate-files.json").read_text())
     assert all((rep / n).is_file() for n in files) and "episodes.csv" in files
-    assert (tmp_path / "r" / "report.md").is_file() and (tmp_path / "r" / "figures").is_dir()
+    report = json.loads((tmp_path / "r" / ".report-files.json").read_text())  # the report's own set, swapped in
+    assert {"report.md", "report.html", "tables"} <= set(report) and all((tmp_path / "r" / n).exists() for n in report)
     assert staging_folders(tmp_path / "r") == []
