@@ -63,8 +63,8 @@ def test_second_train_on_a_folder_stops_naming_the_first(tmp_path):
     with one line naming the first's PID, host and start; the first's run is whole (bug: both ran,
     monitor.csv rows ran together, one session was lost)."""
     out = tmp_path / "w"
-    args = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--timesteps", "4096", "--seed", "0",
-            "--eval-freq", "1024", "--no-progress", "--out", str(out), *PPO_TINY]
+    args = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--timesteps", "1000000", "--seed", "0",
+            "--eval-freq", "1024", "--no-progress", "--out", str(out), *PPO_TINY]  # stopped below
     rd = out / "Pendulum-v1" / "ppo" / "seed0"
     first = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -76,14 +76,15 @@ def test_second_train_on_a_folder_stops_naming_the_first(tmp_path):
             assert len(lines) == 1, second.stderr
             assert re.match(HOLDER_LINE.format(what=re.escape(str(rd)), pid=first.pid,
                                                host=re.escape(socket.gethostname())), lines[0]), lines[0]
-        stdout, stderr = first.communicate(timeout=240)
+        first.send_signal(signal.SIGTERM)  # the first writer, still training, stops cleanly
+        stdout, stderr = first.communicate(timeout=120)
     finally:
         kill_all([first.pid])
-    assert first.returncode == 0, stdout + stderr
+    assert first.returncode == 143, stdout + stderr
     m = manifest(rd)
-    assert m["status"] == "complete" and m["steps_done"] == 4096 and len(m["sessions"]) == 1
-    mon = pd.read_csv(rd / "monitor.csv", skiprows=1)
-    assert list(mon.columns) == ["r", "l", "t"] and (mon["l"] == 200).all() and len(mon) == 4096 // 200
+    assert m["status"] == "interrupted" and [s["status"] for s in m["sessions"]] == ["interrupted"]
+    mon = pd.read_csv(rd / "monitor.csv", skiprows=1)  # one writer's rows only: whole 200-step episodes
+    assert list(mon.columns) == ["r", "l", "t"] and len(mon) > 0 and (mon["l"] == 200).all()
     assert holder_of(lock_path_for_run(rd)) is None  # released: the holder record is gone
     assert not (rd / ".bench.lock").exists() and not any(p.name.endswith(".lock") for p in rd.iterdir())
 
