@@ -268,3 +268,30 @@ def test_evaluate_swap_killed_between_renames_is_finished_by_report(tmp_path):
     report = json.loads((tmp_path / "r" / ".report-files.json").read_text())  # the report's own set, swapped in
     assert {"report.md", "report.html", "tables"} <= set(report) and all((tmp_path / "r" / n).exists() for n in report)
     assert staging_folders(tmp_path / "r") == []
+
+
+def test_sigkilled_evaluate_leaves_no_worker(tmp_path):
+    """`bench evaluate --workers 2`'s pool workers end with a SIGKILLed driver (they waited on
+    their task queue forever, orphaned)."""
+    from grid.helpers import children
+
+    runs = _pendulum_runs(tmp_path / "runs")
+    proc = subprocess.Popen(bench_cmd("evaluate", "--runs", str(runs), "--episodes", "5000", "--workers", "2",
+                                      "--out", str(tmp_path / "rep"), "--quiet"),
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    workers = []
+    try:
+        workers = wait_for(lambda: [p for p in children(proc.pid) if "spawn_main" in _cmd(p)] or None, 120,
+                           "the evaluation workers")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        _no_survivor(workers)
+    finally:
+        kill_all([proc.pid, *workers])
+    assert not (tmp_path / "rep" / "episodes.csv").exists() and staging_folders(tmp_path / "rep") == []
+
+
+def _cmd(pid):
+    from grid.helpers import cmdline
+
+    return cmdline(pid)
