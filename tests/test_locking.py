@@ -169,7 +169,7 @@ def test_sigkilled_train_seeds_driver_leaves_no_worker_and_resume_is_exact(tmp_p
     rerun with --resume ends on the uninterrupted run's steps and evaluation rows."""
     out = tmp_path / "runs"
     args = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--seeds", "0-1", "--workers", "2", "--timesteps",
-            "4096", "--eval-freq", "1024", "--out", str(out), *PPO_TINY]
+            "2048", "--eval-freq", "512", "--out", str(out), *PPO_TINY]
     proc = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     workers = []
     try:
@@ -185,12 +185,12 @@ def test_sigkilled_train_seeds_driver_leaves_no_worker_and_resume_is_exact(tmp_p
     assert any(m["status"] == "interrupted" for m in killed.values()), killed  # stopped by their SIGTERM
     again = run_bench(*args, "--resume", timeout=240)
     assert again.returncode == 0, (again.stdout + again.stderr, killed)
-    base = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=4096, out=tmp_path / "base",
-                         overrides=dict(TINY), eval_freq=1024, progress=False)).run_dir
+    base = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=2048, out=tmp_path / "base",
+                         overrides=dict(TINY), eval_freq=512, progress=False)).run_dir
     for rd in cells(out):
         m = manifest(rd)
-        assert m["status"] == "complete" and m["steps_done"] == 4096, m
-        assert _eval_steps(rd) == _eval_steps(base)  # 0, 1024, ..., 4096: no row past the budget
+        assert m["status"] == "complete" and m["steps_done"] == 2048, m
+        assert _eval_steps(rd) == _eval_steps(base)  # 0, 512, ..., 2048: no row past the budget
         assert m["sessions"][-1]["status"] == "complete" and "session" not in m
 
 
@@ -199,8 +199,8 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
     grid.json lists every cell with every attempt of both sessions; then a `--tables` killed
     between the renames of its swap is finished by the next `--tables`."""
     out = tmp_path / "g"
-    args = ["grid", "--envs", "Pendulum-v1", "--algos", "ppo", "--seeds", "0-1", "--timesteps", "4096",
-            "--episodes", "2", "--eval-freq", "1024", "--workers", "2", "--out", str(out), "--allow-dirty",
+    args = ["grid", "--envs", "Pendulum-v1", "--algos", "ppo", "--seeds", "0-1", "--timesteps", "2048",
+            "--episodes", "2", "--eval-freq", "512", "--workers", "2", "--out", str(out), "--allow-dirty",
             *PPO_TINY]
     proc = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     workers = []
@@ -216,9 +216,9 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
     assert again.returncode == 0, again.stdout + again.stderr
     for rd in cells(out):
         m = manifest(rd)
-        assert m["status"] == "complete" and m["steps_done"] == 4096
+        assert m["status"] == "complete" and m["steps_done"] == 2048
         n = get_env("Pendulum-v1").eval_episodes
-        assert _eval_steps(rd) == [t for t in (0, 1024, 2048, 3072, 4096) for _ in range(n)]
+        assert _eval_steps(rd) == [t for t in (0, 512, 1024, 1536, 2048) for _ in range(n)]
     gm = json.loads((out / "grid.json").read_text())
     assert len(gm["sessions"]) == 2 and gm["driver"] is None
     assert set(gm["cells"]) == {"Pendulum-v1/ppo/seed0", "Pendulum-v1/ppo/seed1"}
