@@ -189,14 +189,14 @@ def test_table_set_is_swapped_in_whole(tmp_path, toy_runs, monkeypatch):
         evaluate_runs(toy_runs / "results", episodes=3, out=rep, progress=False)
     monkeypatch.undo()
     assert {p.name: p.read_bytes() for p in first.files} == old
-    assert (rep / T.STAGING).exists()
+    assert T.staging_folders(rep) == []  # the interrupted writer removed its own staging folder
 
     # killed after the first file of the new set was moved in: the next evaluate finishes the swap first
     real_replace = T.os.replace
     calls = []
 
     def replace_once(src, dst):
-        if Path(src).parent.name == T.STAGING and Path(dst).parent == rep:  # a move of the swap
+        if Path(src).parent.name.startswith(".evaluate.new-") and Path(dst).parent == rep:  # a move of the swap
             if calls:
                 raise KeyboardInterrupt
             calls.append(dst)
@@ -206,12 +206,13 @@ def test_table_set_is_swapped_in_whole(tmp_path, toy_runs, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         evaluate_runs(toy_runs / "results", episodes=3, out=rep, progress=False)
     monkeypatch.undo()
-    assert len(calls) == 1 and (rep / T.STAGING / ".complete").exists()
+    staging, = T.staging_folders(rep)
+    assert len(calls) == 1 and (staging / T.COMPLETE).exists()
     T.recover(rep)
     episodes = pd.read_csv(rep / "episodes.csv")
     agg = pd.read_csv(rep / "aggregate.csv").set_index("algo")
     assert len(episodes) == 3 * 3 and agg.loc["ppo", "n_episodes"] == 6  # one consistent new set
-    assert not (rep / T.STAGING).exists()
+    assert T.staging_folders(rep) == []
 
 
 def test_workers_give_the_same_episodes_and_one_line_per_run(tmp_path, pendulum_runs, capsys):
@@ -308,3 +309,49 @@ def test_eval_csv_has_no_success_column_for_envs_without_it(tmp_path):
     res = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=128, out=tmp_path,
                         overrides={"n_steps": 64, "net_arch": [8]}, eval_freq=128, eval_episodes=1, progress=False))
     assert list(pd.read_csv(res.run_dir / "eval.csv").columns) == ["timesteps", "episode", "return", "length"]
+
+
+def test_captions_state_the_test_seeds_used(tmp_path, toy_runs):
+    """evaluate_runs(seed_base=...) wrote "test seeds 1000000+i" whatever the seeds."""
+    out = evaluate_runs(toy_runs / "results", episodes=1, out=tmp_path / "rep", progress=False, seed_base=500)
+    md = (tmp_path / "rep" / "test_rewards_ToyTarget-v0.md").read_text()
+    assert "test seeds 500+i;" in md and "1000000" not in md
+    assert len(out.episodes) == 3
+
+
+def test_report_skips_a_run_whose_manifest_names_an_unknown_env_or_algo(tmp_path, toy_runs):
+    """bench report read such runs (their scores could not be normalised, their models not loaded)."""
+    import json
+    import shutil
+
+    from bench.report.data import load_runs
+
+    root = tmp_path / "results"
+    shutil.copytree(toy_runs / "results", root)
+    for rel, key, value in (("ToyTarget-v0/ppo/seed1", "env", "Gone-v9"), ("ToyTarget-v0/a2c/seed0", "algo", "zzz")):
+        path = root / rel / "manifest.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), key: value}))
+    rs = load_runs(root)
+    broken = rs.problems[rs.problems["kind"] == "broken"].set_index("run_dir")["problem"]
+    assert broken["ToyTarget-v0/ppo/seed1"].startswith("manifest names an unknown env (unknown environment 'Gone-v9'")
+    assert broken["ToyTarget-v0/a2c/seed0"].startswith("manifest names an unknown algorithm (unknown algorithm 'zzz'")
+    assert "unknown" not in broken["ToyTarget-v0/ppo/seed0"]  # (trained without evaluations: no eval.csv)
+
+
+def test_full_disk_while_writing_the_tables_keeps_the_previous_set(tmp_path, toy_runs, monkeypatch):
+    import errno
+
+    import bench.tables as T
+
+    rep = tmp_path / "rep"
+    first = evaluate_runs(toy_runs / "results", episodes=1, out=rep, progress=False)
+    old = {p.name: p.read_bytes() for p in first.files}
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(T, "aggregate_table", full)
+    with pytest.raises(UserError, match=r"no space left on the device of '.*rep' while writing the tables; the "
+                                        r"previous tables there are untouched"):
+        evaluate_runs(toy_runs / "results", episodes=2, out=rep, progress=False)
+    assert {p.name: p.read_bytes() for p in first.files} == old and T.staging_folders(rep) == []

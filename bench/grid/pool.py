@@ -20,11 +20,13 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 from bench.errors import UserError
+from bench.lock import die_with_parent
 from bench.signals import interrupt_once, stop_processes
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``."""
+def parse_seeds(text: str, flag: str = "--seeds", unique: bool = False) -> list[int]:
+    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``.  ``flag`` names the input in errors; ``unique``:
+    a seed named twice is an error (a grid), else the seeds are deduplicated (``bench train``)."""
     seeds: list[int] = []
     try:
         for part in str(text).split(","):
@@ -37,9 +39,12 @@ def parse_seeds(text: str) -> list[int]:
             elif part:
                 seeds.append(int(part))
     except ValueError:
-        raise UserError(f"--seeds must look like 0-4 or 0,2,5, got '{text}'") from None
+        raise UserError(f"{flag} must look like 0-4 or 0,2,5, got '{text}'") from None
     if not seeds or min(seeds) < 0:
-        raise UserError(f"--seeds must name non-negative seeds, got '{text}'")
+        raise UserError(f"{flag} must name non-negative seeds, got '{text}'")
+    twice = sorted({s for s in seeds if seeds.count(s) > 1})
+    if unique and twice:
+        raise UserError(f"{flag} names seed {twice[0]} more than once ('{text}'); name each seed once")
     return sorted(set(seeds))
 
 
@@ -55,8 +60,9 @@ class Job:
     data: dict[str, Any] = field(default_factory=dict)
 
 
-def _child(target: str, args: tuple, conn) -> None:
+def _child(target: str, args: tuple, conn, parent_pid: int | None = None) -> None:
     interrupt_once()
+    die_with_parent(parent_pid)  # a SIGKILLed driver leaves no worker training on its own
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     try:
@@ -121,7 +127,7 @@ def run_jobs(jobs: list[Job], workers: int, on_done: Callable[[Job, bool, Any], 
             while pending and len(alive) < workers:
                 job = pending.pop(0)
                 parent, child = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(job.target, job.args, child), daemon=False)
+                proc = ctx.Process(target=_child, args=(job.target, job.args, child, os.getpid()), daemon=False)
                 with _one_thread_env():  # before the child imports numpy/torch (spawn re-imports __main__)
                     proc.start()
                 child.close()
