@@ -87,6 +87,7 @@ RANGES: dict[str, Range] = {
     "line_search_shrinking_factor": Range(0.0, 1.0, low_open=True, high_open=True),
     "ent_coef": _AT_LEAST_0, "vf_coef": _AT_LEAST_0, "noise_std": _AT_LEAST_0,
     "target_policy_noise": _AT_LEAST_0, "target_noise_clip": _AT_LEAST_0, "sde_sample_freq": Range(-1),
+    "top_quantiles_to_drop_per_net": Range(0),
 }
 
 
@@ -251,6 +252,7 @@ def algo_schema(algo: str) -> dict[str, tuple[tuple, Any]]:
             continue
         if name in _OFF_POLICY_ONLY and kind != "off_policy":
             continue
+        default = entry.policy if name == "policy" else default  # recurrent PPO: MlpLstmPolicy
         schema[name] = (types + ((type(None),) if default is None else ()), default)
     return schema
 

@@ -169,8 +169,11 @@ def run_episodes(run: LoadedRun, episodes: int, options: dict[str, Any] | None =
             first_info = info
             start = _position(info, entry.distance_key)
             ret, length, done = 0.0, 0, False
+            state, first = None, np.ones(1, dtype=bool)  # a recurrent policy's (LSTM) state, reset here
             while not done:
-                action, _ = run.model.predict(run.normalize(obs), deterministic=True)
+                action, state = run.model.predict(run.normalize(obs), state=state, episode_start=first,
+                                                  deterministic=True)
+                first = np.zeros(1, dtype=bool)
                 obs, reward, terminated, truncated, info = env.step(action)
                 ret += float(reward)
                 length += 1

@@ -85,6 +85,8 @@ class AlgoEntry:
             of hyperparameters the wrapper consumes (validated like the others, never
             passed to the class constructor).
         families: env families it runs on (None: any).
+        policy: the default of the ``policy`` hyperparameter: the SB3 policy name the class
+            knows (``MlpPolicy``; recurrent PPO: ``MlpLstmPolicy``).
         validator: ``"module:function"`` called as ``function(hp, env_entry)`` when the
             hyperparameters are resolved (before anything is written); raises
             :class:`UserError` for values the types alone do not rule out. None for none.
@@ -100,6 +102,7 @@ class AlgoEntry:
     extra_keys: str | None = None
     families: tuple[str, ...] | None = None
     validator: str | None = None
+    policy: str = "MlpPolicy"
 
     def load_class(self):
         return _load(self.class_path)
@@ -179,6 +182,40 @@ ALGOS: dict[str, AlgoEntry] = {
                   families=("laikago",), validator="bench.ctorl:validate"),
     ]
 }
+
+
+# --- issue 30: the rest of the MuJoCo locomotion set, and sb3-contrib's strongest methods.
+# Tuned lines: bench/hyperparams/tuned.yaml (rl-baselines3-zoo); reference scores:
+# bench/data/reference_scores.yaml.  Episodes of 1000 steps, so the MuJoCo defaults of the
+# other suite envs (every 10 000 steps x 5 episodes).
+ENVS.update({
+    e.id: e
+    for e in [
+        EnvEntry("Ant-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
+                 description="MuJoCo 3-D quadruped, 105-dim obs, 8 torques"),
+        EnvEntry("Humanoid-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
+                 description="MuJoCo 3-D humanoid, 348-dim obs, 17 torques"),
+        EnvEntry("Swimmer-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
+                 description="MuJoCo planar 3-link swimmer, 8-dim obs, 2 torques"),
+    ]
+})
+
+_OFF_POLICY_SMOKE = {"learning_starts": 100, "batch_size": 32, "buffer_size": 1000}
+
+ALGOS.update({
+    a.name: a
+    for a in [
+        AlgoEntry("tqc", "sb3_contrib:TQC", "off_policy",
+                  "truncated quantile critics: SAC with distributional critics (sb3-contrib)",
+                  search_space="sac", smoke=dict(_OFF_POLICY_SMOKE)),
+        AlgoEntry("crossq", "sb3_contrib:CrossQ", "off_policy",
+                  "CrossQ: SAC with batch-normalised critics and no target network (sb3-contrib)",
+                  smoke=dict(_OFF_POLICY_SMOKE)),
+        # zoo's `ppo_lstm`; its policy keeps LSTM states across steps, reset at episode starts
+        AlgoEntry("ppo-lstm", "sb3_contrib:RecurrentPPO", "on_policy", "recurrent PPO, LSTM policy (sb3-contrib)",
+                  search_space="ppo", policy="MlpLstmPolicy", smoke={"n_steps": 64, "batch_size": 64, "n_epochs": 1}),
+    ]
+})
 
 
 def _unknown(kind: str, name: str, known: list[str], hint: str) -> UserError:

@@ -8,10 +8,12 @@
 # noise_type, noise_std).
 #
 # Sources:
-#   [zoo]  DLR-RM/rl-baselines3-zoo, hyperparams/{ppo,a2c,sac,td3,trpo}.yml at commit
+#   [zoo]  DLR-RM/rl-baselines3-zoo, hyperparams/{ppo,a2c,sac,td3,trpo,tqc,crossq,ppo_lstm}.yml at commit
 #          22e3ff2 (2026-04-23): the "-v4" MuJoCo entries (tuned there) applied to v5,
 #          which has the same dynamics and observation; BipedalWalker-v3 entries as is.
 #          Zoo's `lin_X` becomes learning_rate X with learning_rate_schedule linear.
+#          Zoo's `ppo_lstm` is our `ppo-lstm`; policy MlpLstmPolicy is its registry default.
+#          Zoo's `n_timesteps` (the budget) is not a hyperparameter here: pass --timesteps.
 #   [su]   OpenAI Spinning Up, spinup/algos/pytorch/vpg/vpg.py defaults: 4000 steps per
 #          epoch, pi_lr 3e-4, vf_lr 1e-3, 80 value iterations, gamma 0.99, lambda 0.97,
 #          MLP (64, 64) tanh, log-std init -0.5 (core.MLPActorCritic defaults), value targets
@@ -24,6 +26,9 @@ algos:
   ppo: {}
   a2c: {}
   sac: {}
+  tqc: {}
+  crossq: {}
+  ppo-lstm: {}
   td3:
     noise_type: normal     # [zoo] all MuJoCo/Box2D TD3 entries
     noise_std: 0.1
@@ -40,6 +45,13 @@ _trpo_mujoco: &trpo_mujoco     # [zoo] trpo.yml HalfCheetahBulletEnv-v0 defaults
   cg_damping: 0.1
   n_critic_updates: 20
   learning_rate: 1.0e-3
+
+_crossq_mujoco: &crossq_mujoco   # [zoo] crossq.yml HalfCheetah-v4 (&mujoco-defaults), for every *-v4
+  buffer_size: 1000000
+  learning_rate: 1.0e-3
+  learning_starts: 5000
+  policy_delay: 3
+  net_arch: {pi: [256, 256], qf: [2048, 2048]}
 
 _td3_mujoco: &td3_mujoco         # [zoo] td3.yml HalfCheetah-v4 (&mujoco-defaults)
   learning_starts: 10000
@@ -104,9 +116,41 @@ envs:
       learning_rate: 1.0e-3
       net_arch: [400, 300]
     trpo: *trpo_mujoco          # [zoo] trpo.yml BipedalWalker-v3 (<<: *mujoco-defaults)
+    tqc:                        # [zoo] tqc.yml BipedalWalker-v3
+      learning_rate: 7.3e-4
+      buffer_size: 300000
+      batch_size: 256
+      ent_coef: auto
+      gamma: 0.98
+      tau: 0.02
+      train_freq: 64
+      gradient_steps: 64
+      learning_starts: 10000
+      use_sde: true
+      log_std_init: -3.0
+      net_arch: [400, 300]
+    crossq:                     # [zoo] crossq.yml BipedalWalker-v3
+      buffer_size: 300000
+      gamma: 0.98
+      learning_starts: 10000
+      net_arch: {pi: [256, 256], qf: [1024, 1024]}
+    ppo-lstm:                   # [zoo] ppo_lstm.yml BipedalWalker-v3, but lstm_hidden_size 64 is not a
+      normalize: true           # suite key: the class default 256 is used (enable_critic_lstm: default)
+      n_envs: 32
+      n_steps: 256
+      batch_size: 256
+      gae_lambda: 0.95
+      gamma: 0.999
+      n_epochs: 10
+      ent_coef: 0.0
+      learning_rate: 3.0e-4
+      clip_range: 0.18
+      ortho_init: false
+      activation_fn: relu
+      net_arch: {pi: [64], vf: [64]}
 
   HalfCheetah-v5:
-    ppo:                        # [zoo] ppo.yml HalfCheetah-v4
+    ppo: &ppo_halfcheetah       # [zoo] ppo.yml HalfCheetah-v4 (= ppo_lstm.yml HalfCheetah-v4)
       normalize: true
       n_envs: 1
       batch_size: 64
@@ -129,9 +173,12 @@ envs:
     trpo:                       # [zoo] trpo.yml HalfCheetah-v4
       <<: *trpo_mujoco
       target_kl: 0.04
+    tqc: {learning_starts: 10000}   # [zoo] tqc.yml HalfCheetah-v4
+    crossq: *crossq_mujoco
+    ppo-lstm: *ppo_halfcheetah
 
   Hopper-v5:
-    ppo:                        # [zoo] ppo.yml Hopper-v4
+    ppo: &ppo_hopper            # [zoo] ppo.yml Hopper-v4 (= ppo_lstm.yml Hopper-v4)
       normalize: true
       n_envs: 1
       batch_size: 32
@@ -152,9 +199,14 @@ envs:
     sac: {learning_starts: 10000}
     td3: *td3_mujoco
     trpo: *trpo_mujoco
+    tqc:                        # [zoo] tqc.yml Hopper-v4
+      learning_starts: 10000
+      top_quantiles_to_drop_per_net: 5
+    crossq: *crossq_mujoco
+    ppo-lstm: *ppo_hopper
 
   Walker2d-v5:
-    ppo:                        # [zoo] ppo.yml Walker2d-v4
+    ppo: &ppo_walker2d          # [zoo] ppo.yml Walker2d-v4 (= ppo_lstm.yml Walker2d-v4)
       normalize: true
       n_envs: 1
       batch_size: 32
@@ -171,6 +223,72 @@ envs:
     sac: {learning_starts: 10000}
     td3: *td3_mujoco
     trpo: *trpo_mujoco
+    tqc: {learning_starts: 10000}
+    crossq: *crossq_mujoco
+    ppo-lstm: *ppo_walker2d
+
+  # Issue 30: the rest of zoo's MuJoCo set. Every entry [zoo] <algo>.yml <Env>-v4 (ppo and
+  # ppo_lstm.yml agree on all three envs); vpg has no public tuned setting for them (Spinning Up's
+  # defaults, the class's, apply). The v4 -> v5 caveat above holds (Ant-v5 also adds the contact
+  # forces to the observation by default).
+  Ant-v5:
+    ppo: &ppo_ant {normalize: true}
+    ppo-lstm: *ppo_ant
+    a2c: {normalize: true}
+    sac: {learning_starts: 10000}
+    td3: *td3_mujoco
+    trpo: *trpo_mujoco
+    tqc: {learning_starts: 10000}
+    crossq: *crossq_mujoco
+
+  Humanoid-v5:
+    ppo: &ppo_humanoid
+      normalize: true
+      n_envs: 1
+      batch_size: 256
+      n_steps: 512
+      gamma: 0.95
+      learning_rate: 3.56987e-05
+      ent_coef: 0.00238306
+      clip_range: 0.3
+      n_epochs: 5
+      gae_lambda: 0.9
+      max_grad_norm: 2.0
+      vf_coef: 0.431892
+      log_std_init: -2.0
+      ortho_init: false
+      activation_fn: relu
+      net_arch: {pi: [256, 256], vf: [256, 256]}
+    ppo-lstm: *ppo_humanoid
+    a2c: {normalize: true}
+    sac: {learning_starts: 10000}
+    td3: *td3_mujoco
+    trpo: *trpo_mujoco
+    tqc: {learning_starts: 10000}
+    crossq: *crossq_mujoco
+
+  Swimmer-v5:
+    ppo: &ppo_swimmer
+      normalize: true
+      gamma: 0.9999
+      n_envs: 4
+      n_steps: 1024
+      batch_size: 256
+      learning_rate: 6.0e-4
+      gae_lambda: 0.98
+    ppo-lstm: *ppo_swimmer
+    a2c: {normalize: true, gamma: 0.9999}
+    sac: {learning_starts: 10000, gamma: 0.999}
+    td3:
+      <<: *td3_mujoco
+      gamma: 0.9999
+    trpo:
+      <<: *trpo_mujoco
+      gamma: 0.9999
+    tqc: {learning_starts: 10000, gamma: 0.999}
+    crossq:
+      <<: *crossq_mujoco
+      gamma: 0.999
   # Laikago (seed 000): CTO-RL and its baseline share one PPO setting per env (bench/ctorl,
   # reports/cto-rl/throughput.md). Legged-robot PPO as in legged_gym / rsl_rl (4 minibatches,
   # 5 epochs, gamma 0.99, lambda 0.95, ELU MLP) scaled to a CPU: 16 envs x 256 steps = 4096 per
