@@ -1,7 +1,8 @@
 """The SB3 callbacks :func:`bench.train.train` composes with ``CallbackList``.
 
 * :class:`PeriodicEvaluation`: deterministic evaluation every ``eval_freq`` steps,
-  rows appended to ``eval.csv`` as it goes; an optional ``callback_after_eval``
+  rows appended to ``eval.csv`` as it goes (and its means logged as :data:`EVAL_SCALARS`
+  through SB3's logger: TensorBoard with ``--tensorboard``); an optional ``callback_after_eval``
   child (as SB3's own ``EvalCallback`` has) decides whether training goes on.
 * :class:`OnEvalHook`: the child that calls a plain ``on_eval(timesteps, returns)``
   function (tuning's pruning, early stops) and stops training when it returns False.
@@ -27,6 +28,8 @@ from bench.io import atomic_write_csv
 
 EVAL_COLUMNS = ["timesteps", "episode", "return", "length"]
 SUCCESS_COLUMN = "is_success"  # added to eval.csv when the env reports info["is_success"] (latched per episode)
+
+EVAL_SCALARS = ("eval/mean_return", "eval/mean_length", "eval/success_rate")  # TensorBoard, per evaluation
 
 OnEval = Callable[[int, np.ndarray], "bool | None"]
 
@@ -105,6 +108,7 @@ class PeriodicEvaluation(BaseCallback):
             self.rows.append(row)
         columns = EVAL_COLUMNS + ([SUCCESS_COLUMN] if any(SUCCESS_COLUMN in r for r in self.rows) else [])
         atomic_write_csv(self.run_dir / "eval.csv", pd.DataFrame(self.rows, columns=columns))
+        self._log_scalars(steps, returns, lengths, successes)
         self.eval_time += time.perf_counter() - t0
         if not np.all(np.isfinite(returns)):
             raise Diverged(f"evaluation return is not finite at step {steps}")
@@ -112,6 +116,18 @@ class PeriodicEvaluation(BaseCallback):
         if self.callback_after_eval is not None:
             return self.callback_after_eval.on_step()
         return True
+
+
+    def _log_scalars(self, steps: int, returns: np.ndarray, lengths, successes: list) -> None:
+        """The evaluation through SB3's logger, dumped at this evaluation's step (as SB3's own
+        ``EvalCallback`` dumps ``eval/mean_reward``), so ``--tensorboard`` shows :data:`EVAL_SCALARS`
+        at the steps of eval.csv; ``eval/success_rate`` only where the env reports success."""
+        self.logger.record("eval/mean_return", float(np.mean(returns)))
+        self.logger.record("eval/mean_length", float(np.mean(lengths)))
+        known = [s for s in successes if s is not None]
+        if known:
+            self.logger.record("eval/success_rate", float(np.mean(known)))
+        self.logger.dump(steps)
 
 
 class OnEvalHook(BaseCallback):

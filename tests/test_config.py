@@ -126,7 +126,7 @@ def test_linear_schedule_and_noise():
 
 def test_registry_lists_the_suite_entries():
     assert {"BipedalWalker-v3", "HalfCheetah-v5", "Hopper-v5", "Walker2d-v5"} <= set(ENVS)
-    assert list(ALGOS) == ["vpg", "trpo", "ppo", "a2c", "sac", "td3", "cto-rl"]
+    assert list(ALGOS) == ["vpg", "trpo", "ppo", "a2c", "sac", "td3", "cto-rl", "tqc", "crossq", "ppo-lstm"]
 
 
 def test_sb3_preset_covers_a_new_registry_entry_without_a_line(monkeypatch):

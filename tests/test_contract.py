@@ -42,6 +42,8 @@ def smoke_runs(tmp_path_factory):
 
 def test_pairs_follow_the_registry():
     assert len(GYM_ENVS) >= 4 and {"ppo", "sac", "vpg"} <= set(GYM_ALGOS)
+    # issue 30's entries are picked up from the registry, not listed here
+    assert {"Ant-v5", "Humanoid-v5", "Swimmer-v5"} <= set(GYM_ENVS) and {"tqc", "crossq", "ppo-lstm"} <= set(GYM_ALGOS)
     assert all(ALGOS[a].families is None or ENVS[e].family in ALGOS[a].families for e, a in PAIRS)
 
 

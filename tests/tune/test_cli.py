@@ -15,7 +15,7 @@ from bench.tune.study import counts, open_study
 
 from tune_helpers import tune_args
 
-ALGOS = ["vpg", "trpo", "ppo", "a2c", "sac", "td3"]
+ALGOS = ["vpg", "trpo", "ppo", "a2c", "sac", "td3", "tqc", "crossq", "ppo-lstm"]
 
 
 @pytest.mark.parametrize("algo", ALGOS)
