@@ -21,7 +21,7 @@ from bench import __version__
 from bench.errors import BenchWarning, UserError
 from bench.signals import terminate_as_interrupt
 
-COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record")
+COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion")
 
 
 class Parser(argparse.ArgumentParser):

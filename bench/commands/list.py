@@ -1,4 +1,5 @@
-"""``bench list``: the registered environments and algorithms, with their defaults."""
+"""``bench list``: the registered environments and algorithms, with their defaults; ``--grids``
+and ``--spaces``: the shipped grids (``bench grid NAME``) and search spaces (``bench tune``)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,47 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--algo", help="show the resolved default hyperparameters of this algorithm")
     p.add_argument("--env", default=None, help="with --algo: for this environment (default: every env)")
     p.add_argument("--preset", default="tuned", help="preset to resolve with --algo (default: tuned)")
+    p.add_argument("--grids", action="store_true",
+                   help="list the shipped grids (bench grid NAME): cells, steps, preset, description")
+    p.add_argument("--spaces", action="store_true",
+                   help="list the shipped search spaces (bench tune --space NAME) and the algorithms using them")
     p.set_defaults(func=run)
     return p
+
+
+def list_grids() -> None:
+    """One line per shipped grid; a grid that no longer validates shows its error instead."""
+    from bench.errors import UserError
+    from bench.grid.spec import load_grid, shipped_grids
+
+    print("Grids (bench grid NAME; cells = envs x algos x seeds):")
+    for name in shipped_grids():
+        try:
+            g = load_grid(name)
+        except UserError as exc:
+            print(f"  {name:<10} invalid: {exc}")
+            continue
+        cells = len(g.envs) * len(g.algos) * len(g.seeds)
+        print(f"  {name:<10} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<8} {g.description}")
+        print(f"  {'':<10} envs {', '.join(g.envs)}; algos {', '.join(g.algos)}; seeds {len(g.seeds)}")
+
+
+def list_spaces() -> None:
+    """One line per packaged search space: its algorithm, parameters and the registry entries
+    whose default space it is (``AlgoEntry.search_space``)."""
+    import yaml
+
+    from bench.registry import ALGOS
+    from bench.tune.space import packaged_spaces, space_resource
+
+    print("Search spaces (bench tune --algo A uses A's default; --space NAME layers another):")
+    for name in packaged_spaces():
+        data = yaml.safe_load(space_resource(name).read_text()) or {}
+        users = [a.name for a in ALGOS.values() if a.space_name == name]
+        role = f"default of {', '.join(users)}" if users else ("replaces" if data.get("replace") else "layers over")
+        if not users:
+            role += f" {data.get('algo')}'s default"
+        print(f"  {name:<12} {role}: {', '.join(data.get('space') or {})}")
 
 
 def run(args) -> int:
@@ -20,6 +60,14 @@ def run(args) -> int:
     from bench.errors import UserError
     from bench.registry import ALGOS, ENVS, get_algo, get_env
 
+    if args.grids or args.spaces:
+        if args.algo or args.env:
+            raise UserError("bench list --grids/--spaces lists shipped files; pass them without --algo/--env")
+        if args.grids:
+            list_grids()
+        if args.spaces:
+            list_spaces()
+        return 0
     load_preset(args.preset)  # an unknown preset is an error, not a line per env
     if args.algo:
         algo = get_algo(args.algo)
