@@ -18,6 +18,9 @@ SMALL = {
     "a2c": ["n_steps=8"],
     "sac": ["learning_starts=50", "batch_size=32", "buffer_size=2000"],
     "td3": ["learning_starts=50", "batch_size=32", "buffer_size=2000"],
+    "tqc": ["learning_starts=50", "batch_size=32", "buffer_size=2000"],
+    "crossq": ["learning_starts=50", "batch_size=32", "buffer_size=2000"],
+    "ppo-lstm": ["n_steps=200", "batch_size=50", "n_epochs=1"],
 }
 
 
