@@ -36,13 +36,14 @@ def smoke_root(tmp_path_factory):
 @pytest.fixture(scope="module")
 def trained(smoke_root):
     """``trained(env)``: that env's smoke runs, trained on first use, so no single test (and its
-    timeout) pays for the whole registry: 1000-step evaluation episodes (Ant, Swimmer) add up."""
+    timeout) pays for the whole registry: long evaluation episodes (BipedalWalker's 1600 steps,
+    Ant's and Swimmer's 1000) add up. Evaluated at steps 0 and 256 only."""
     cache: dict[str, dict] = {}
 
     def get(env: str) -> dict:
         if env not in cache:
             cache[env] = {algo: train(RunSpec(env=env, algo=algo, seed=0, timesteps=STEPS, out=smoke_root / "results",
-                                              overrides=dict(ALGOS[algo].smoke, net_arch=[16]), eval_freq=128,
+                                              overrides=dict(ALGOS[algo].smoke, net_arch=[16]), eval_freq=STEPS,
                                               eval_episodes=1, progress=False))
                           for e, algo in PAIRS if e == env}
         return cache[env]
@@ -71,40 +72,31 @@ def test_every_algo_trains_on_every_env(trained, env, algo):
     assert (r.run_dir / "vecnormalize.pkl").is_file() == bool(m["hyperparams"]["normalize"])
 
 
-@pytest.mark.parametrize("env", GYM_ENVS)
-def test_evaluate_writes_tables_in_three_formats(trained, smoke_root, tmp_path, env):
-    trained(env)
-    runs = smoke_root / "results" / env
-    broken = runs / "ppo" / "seed9"
-    if env == "Hopper-v5":  # a broken run and an unfinished run are listed, not fatal
-        broken.mkdir(parents=True, exist_ok=True)
-        (broken / "manifest.json").write_text("{not json")
-    reports = tmp_path / "reports"
-    out = evaluate_runs(runs, episodes=2, out=reports, progress=False)
-    algos = [a for e, a in PAIRS if e == env]
-    assert len(out.episodes) == len(algos) * 2
-    for ext in ("csv", "md", "tex"):
-        assert (reports / f"test_rewards_{env}.{ext}").is_file()
-    table = pd.read_csv(reports / f"test_rewards_{env}.csv", index_col=0)
-    assert list(table.index) == ["Test-1", "Test-2", "Mean (1-2)"]
-    assert sorted(table.columns) == sorted(algos)
-    for algo in algos:
-        sub = out.episodes[out.episodes["algo"] == algo]
-        assert table.loc["Mean (1-2)", algo] == pytest.approx(sub["return"].mean())
-    agg = pd.read_csv(reports / "aggregate.csv")
-    assert len(agg) == len(algos) and (agg["n_episodes"] == 2).all()
-    assert "\\begin{tabular}" in (reports / "aggregate.tex").read_text()
-    assert "| env" in (reports / "aggregate.md").read_text()
-    if env == "Hopper-v5":
-        skipped = pd.read_csv(reports / "skipped.csv")
-        assert skipped["run_dir"].tolist() == [str(broken)]
-        assert "unreadable manifest.json" in skipped["reason"].iloc[0]
-
-
-def test_one_evaluation_covers_every_env(trained, smoke_root, tmp_path):
+@pytest.mark.timeout(1800)  # alone (-k), it trains every pair first
+def test_evaluate_writes_tables_in_three_formats(trained, smoke_root):
     for env in GYM_ENVS:
         trained(env)
-    out = evaluate_runs(smoke_root / "results", episodes=1, out=tmp_path, progress=False)
-    assert sorted(zip(out.episodes["env"], out.episodes["algo"])) == sorted(PAIRS)
-    assert all((tmp_path / f"test_rewards_{env}.csv").is_file() for env in GYM_ENVS)
-    assert len(pd.read_csv(tmp_path / "aggregate.csv")) == len(PAIRS)
+    # a broken run and an unfinished run are listed, not fatal
+    broken = smoke_root / "results" / "Hopper-v5" / "ppo" / "seed9"
+    broken.mkdir(parents=True)
+    (broken / "manifest.json").write_text("{not json")
+    out = evaluate_runs(smoke_root / "results", episodes=2, out=smoke_root / "reports", progress=False)
+    assert len(out.episodes) == len(PAIRS) * 2
+    reports = smoke_root / "reports"
+    for env in GYM_ENVS:
+        for ext in ("csv", "md", "tex"):
+            assert (reports / f"test_rewards_{env}.{ext}").is_file()
+        table = pd.read_csv(reports / f"test_rewards_{env}.csv", index_col=0)
+        assert list(table.index) == ["Test-1", "Test-2", "Mean (1-2)"]
+        algos = [a for e, a in PAIRS if e == env]
+        assert sorted(table.columns) == sorted(algos)
+        sub = out.episodes[out.episodes["env"] == env]
+        for algo in algos:
+            assert table.loc["Mean (1-2)", algo] == pytest.approx(sub[sub["algo"] == algo]["return"].mean())
+    agg = pd.read_csv(reports / "aggregate.csv")
+    assert len(agg) == len(PAIRS) and (agg["n_episodes"] == 2).all()
+    assert "\\begin{tabular}" in (reports / "aggregate.tex").read_text()
+    assert "| env" in (reports / "aggregate.md").read_text()
+    skipped = pd.read_csv(reports / "skipped.csv")
+    assert skipped["run_dir"].tolist() == [str(broken)]
+    assert "unreadable manifest.json" in skipped["reason"].iloc[0]

@@ -99,8 +99,8 @@ def run(args) -> int:
         keys = [k for k in ("learning_rate", "gamma", "gae_lambda", "n_steps", "batch_size", "ent_coef", "tau",
                             "vf_iters") if k in schema]
         defaults = ", ".join(f"{k}={schema[k][1]}" for k in keys)
-        print(f"  {a.name:<7} {a.kind:<10} {a.class_path:<24} {a.description}")
-        print(f"        {defaults}")
+        print(f"  {a.name:<8} {a.kind:<10} {a.class_path:<24} {a.description}")
+        print(f"         {defaults}")
     print("\nPresets:")
     for name in available_presets():
         print(f"  {name:<8} {load_preset(name).get('description', '')}")
