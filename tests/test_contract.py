@@ -29,26 +29,38 @@ STEPS = 256
 
 
 @pytest.fixture(scope="module")
-def smoke_runs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("contract")
-    results = {}
-    for env, algo in PAIRS:
-        spec = RunSpec(env=env, algo=algo, seed=0, timesteps=STEPS, out=root / "results",
-                       overrides=dict(ALGOS[algo].smoke, net_arch=[16]), eval_freq=128, eval_episodes=1,
-                       progress=False)
-        results[(env, algo)] = train(spec)
-    return root, results
+def smoke_root(tmp_path_factory):
+    return tmp_path_factory.mktemp("contract")
+
+
+@pytest.fixture(scope="module")
+def trained(smoke_root):
+    """``trained(env)``: that env's smoke runs, trained on first use, so no single test (and its
+    timeout) pays for the whole registry: long evaluation episodes (BipedalWalker's 1600 steps,
+    Ant's and Swimmer's 1000) add up. Evaluated at steps 0 and 256 only."""
+    cache: dict[str, dict] = {}
+
+    def get(env: str) -> dict:
+        if env not in cache:
+            cache[env] = {algo: train(RunSpec(env=env, algo=algo, seed=0, timesteps=STEPS, out=smoke_root / "results",
+                                              overrides=dict(ALGOS[algo].smoke, net_arch=[16]), eval_freq=STEPS,
+                                              eval_episodes=1, progress=False))
+                          for e, algo in PAIRS if e == env}
+        return cache[env]
+
+    return get
 
 
 def test_pairs_follow_the_registry():
     assert len(GYM_ENVS) >= 4 and {"ppo", "sac", "vpg"} <= set(GYM_ALGOS)
+    # issue 30's entries are picked up from the registry, not listed here
+    assert {"Ant-v5", "Humanoid-v5", "Swimmer-v5"} <= set(GYM_ENVS) and {"tqc", "crossq", "ppo-lstm"} <= set(GYM_ALGOS)
     assert all(ALGOS[a].families is None or ENVS[e].family in ALGOS[a].families for e, a in PAIRS)
 
 
 @pytest.mark.parametrize("env, algo", PAIRS)
-def test_every_algo_trains_on_every_env(smoke_runs, env, algo):
-    _root, results = smoke_runs
-    r = results[(env, algo)]
+def test_every_algo_trains_on_every_env(trained, env, algo):
+    r = trained(env)[algo]
     m = json.loads((r.run_dir / "manifest.json").read_text())
     assert m["status"] == "complete" and m["env"] == env and m["algo"] == algo
     assert m["steps_done"] >= STEPS
@@ -60,15 +72,17 @@ def test_every_algo_trains_on_every_env(smoke_runs, env, algo):
     assert (r.run_dir / "vecnormalize.pkl").is_file() == bool(m["hyperparams"]["normalize"])
 
 
-def test_evaluate_writes_tables_in_three_formats(smoke_runs):
-    root, _ = smoke_runs
+@pytest.mark.timeout(1800)  # alone (-k), it trains every pair first
+def test_evaluate_writes_tables_in_three_formats(trained, smoke_root):
+    for env in GYM_ENVS:
+        trained(env)
     # a broken run and an unfinished run are listed, not fatal
-    broken = root / "results" / "Hopper-v5" / "ppo" / "seed9"
+    broken = smoke_root / "results" / "Hopper-v5" / "ppo" / "seed9"
     broken.mkdir(parents=True)
     (broken / "manifest.json").write_text("{not json")
-    out = evaluate_runs(root / "results", episodes=2, out=root / "reports", progress=False)
+    out = evaluate_runs(smoke_root / "results", episodes=2, out=smoke_root / "reports", progress=False)
     assert len(out.episodes) == len(PAIRS) * 2
-    reports = root / "reports"
+    reports = smoke_root / "reports"
     for env in GYM_ENVS:
         for ext in ("csv", "md", "tex"):
             assert (reports / f"test_rewards_{env}.{ext}").is_file()
