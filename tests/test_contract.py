@@ -22,8 +22,25 @@ def _runs_on(algo: str, env: str) -> bool:
     return families is None or ENVS[env].family in families
 
 
-# every registered algorithm on every env it declares it runs on: a new entry is covered for free
-PAIRS = [(env, algo) for env in GYM_ENVS for algo in ALGOS if _runs_on(algo, env)]
+# Every registered algorithm on the cheapest env it runs on (Hopper-v5 where it can), and every env
+# with one on-policy and one off-policy algorithm: a new entry of either kind is covered for free,
+# without the full cross product (63 pairs, ~4x the time: Ant's and Humanoid's long episodes).
+CHEAP_ENV = "Hopper-v5"
+ENV_PROBES = ("ppo", "sac")
+
+
+def _pairs() -> list[tuple[str, str]]:
+    pairs = set()
+    for algo in ALGOS:
+        envs = [e for e in GYM_ENVS if _runs_on(algo, e)]
+        if envs:
+            pairs.add((CHEAP_ENV if CHEAP_ENV in envs else envs[0], algo))
+    for env in GYM_ENVS:
+        pairs.update((env, a) for a in ENV_PROBES if _runs_on(a, env))
+    return sorted(pairs, key=lambda p: (GYM_ENVS.index(p[0]), p[1]))
+
+
+PAIRS = _pairs()
 GYM_ALGOS = sorted({a for _e, a in PAIRS})
 STEPS = 256
 
@@ -55,7 +72,12 @@ def test_pairs_follow_the_registry():
     assert len(GYM_ENVS) >= 4 and {"ppo", "sac", "vpg"} <= set(GYM_ALGOS)
     # issue 30's entries are picked up from the registry, not listed here
     assert {"Ant-v5", "Humanoid-v5", "Swimmer-v5"} <= set(GYM_ENVS) and {"tqc", "crossq", "ppo-lstm"} <= set(GYM_ALGOS)
-    assert all(ALGOS[a].families is None or ENVS[e].family in ALGOS[a].families for e, a in PAIRS)
+    # every algorithm that runs on a Gymnasium-family env, and every such env, is in the contract
+    assert set(GYM_ALGOS) == {a for a in ALGOS if any(_runs_on(a, e) for e in GYM_ENVS)}
+    assert {e for e, _a in PAIRS} == set(GYM_ENVS)
+    assert all((e, "ppo") in PAIRS and (e, "sac") in PAIRS for e in GYM_ENVS)
+    # cto-rl declares the laikago family only, so it is not trained here (tests/ctorl does)
+    assert "cto-rl" not in GYM_ALGOS and ALGOS["cto-rl"].families == ("laikago",)
 
 
 @pytest.mark.parametrize("env, algo", PAIRS)
