@@ -41,6 +41,8 @@ SUITE_KEYS: dict[str, tuple[tuple, Any, str]] = {
     "learning_rate_schedule": ((str,), "constant", "constant | linear (to 0 over the budget)"),
     "noise_type": ((str,), "none", "off-policy action noise: none | normal | ornstein-uhlenbeck"),
     "noise_std": ((float,), 0.1, "action-noise standard deviation (fraction of the action range)"),
+    "train_env_kwargs": ((dict,), None, "env constructor kwargs for the training envs only (training aids, "
+                         "e.g. {success_bonus: 10}); evaluation envs never get them"),
 }
 
 @dataclass(frozen=True)
@@ -367,6 +369,8 @@ def resolve_hyperparams(
 
     if get_algo(algo).validator:  # range checks the types cannot express (e.g. CTO-RL's buffer)
         get_algo(algo).validate(full, get_env(env))
+    if full.get("train_env_kwargs"):
+        get_env(env).check_train_kwargs(full["train_env_kwargs"])
     return full
 
 

@@ -37,6 +37,10 @@ class EnvEntry:
         distance_key: ``info`` key holding the forward position (for forward distance
             beside return in tables), or None when the env exposes none.
         description: one line for ``bench list``.
+        make_kwargs: constructor kwargs of every env made from this entry.
+        train_kwargs_check: ``"module:function"`` called with the ``train_env_kwargs``
+            hyperparameter (constructor kwargs the *training* envs alone get, e.g.
+            training aids); raises ValueError for a bad one. None: the env takes none.
     """
 
     id: str
@@ -49,6 +53,17 @@ class EnvEntry:
     distance_key: str | None = None
     description: str = ""
     make_kwargs: dict[str, Any] = field(default_factory=dict)
+    train_kwargs_check: str | None = None
+
+    def check_train_kwargs(self, kwargs: dict[str, Any]) -> None:
+        """Raise :class:`UserError` unless ``kwargs`` are valid training-only env kwargs."""
+        if not self.train_kwargs_check:
+            raise UserError(f"hyperparameter 'train_env_kwargs' is not supported by {self.id} (it takes no "
+                            f"training-only env kwargs); remove it")
+        try:
+            _load(self.train_kwargs_check)(dict(kwargs))
+        except ValueError as exc:
+            raise UserError(f"hyperparameter 'train_env_kwargs' for {self.id}: {exc}") from None
 
     def make(self, render_mode: str | None = None, **kwargs: Any):
         """Create the (unwrapped by us) Gymnasium environment."""
@@ -153,6 +168,17 @@ ENVS: dict[str, EnvEntry] = {
                  register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
                  info_keywords=("is_success",), distance_key="x_position",
                  description="Laikago quadruped clears a 0-0.4 m, 0.6 m wide hurdle (seed 000)"),
+        # v1: physics at 5 ms x 6 (same 30 ms control step), ~2x faster; optional training aids
+        EnvEntry("LaikagoJumpUp-v1", "laikago", eval_freq=20_000, eval_episodes=10,
+                 register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
+                 info_keywords=("is_success",), distance_key="x_position",
+                 train_kwargs_check="envs.laikago.aids:check_train_kwargs",
+                 description="LaikagoJumpUp-v0 with 5 ms physics and optional training aids (issue 28)"),
+        EnvEntry("LaikagoHurdle-v1", "laikago", eval_freq=20_000, eval_episodes=10,
+                 register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
+                 info_keywords=("is_success",), distance_key="x_position",
+                 train_kwargs_check="envs.laikago.aids:check_train_kwargs",
+                 description="LaikagoHurdle-v0 with 5 ms physics and optional training aids (issue 28)"),
     ]
 }
 

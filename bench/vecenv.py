@@ -22,7 +22,8 @@ def make_train_env(env: EnvEntry, algo: AlgoEntry, hp: dict[str, Any], run_dir: 
 
     def factory(i: int):
         def _make():
-            return Monitor(algo.wrap_env(env.make(), hp, env, training=True), filename=str(run_dir / monitor_name(i)),
+            made = env.make(**(hp.get("train_env_kwargs") or {}))  # training aids: these envs only
+            return Monitor(algo.wrap_env(made, hp, env, training=True), filename=str(run_dir / monitor_name(i)),
                            override_existing=not resume, info_keywords=env.info_keywords)
 
         return _make

@@ -197,3 +197,12 @@ envs:
   LaikagoHurdle-v0:
     ppo: *ppo_laikago
     cto-rl: *ppo_laikago
+  # v1 (5 ms physics, the same 30 ms control step and 18 s horizon): v0's setting unchanged, for
+  # both methods. Training aids are not part of the preset: grids pass them to both methods as
+  # train_env_kwargs (e.g. bench/grids/cto-rl-v2-pilot.yaml), and evaluation envs never get them.
+  LaikagoJumpUp-v1:
+    ppo: *ppo_laikago
+    cto-rl: *ppo_laikago
+  LaikagoHurdle-v1:
+    ppo: *ppo_laikago
+    cto-rl: *ppo_laikago

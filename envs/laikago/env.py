@@ -10,6 +10,7 @@ from gymnasium import utils
 from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 
+from envs.laikago.aids import Aids, Curriculum
 from envs.laikago.block import apply_block, block_sensor
 from envs.laikago.spec import (
     _SENS_TOUCH,
@@ -47,8 +48,8 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
     (0.5, 1.2, 1.0) rad, clamped to the joint range by the actuator's
     ctrlrange. Actions outside [-1, 1] are clipped; a NaN or inf component
     raises ValueError (nothing is simulated). Each target is held for
-    ``frame_skip`` = 15 physics steps of 2 ms (policy at 33.3 Hz) by PD
-    position actuators: kp 220 N m/rad, kd 2 (hip, knee) / 0.3 (abduction)
+    ``frame_skip`` physics steps (v0: 15 of 2 ms, v1: 6 of 5 ms; policy at
+    33.3 Hz in both) by PD position actuators: kp 220 N m/rad, kd 2 (hip, knee) / 0.3 (abduction)
     N m s/rad, torque limits 55 / 20 N m. The joint speed limit is modelled as
     back-EMF damping tau_max / omega_max (1.92 hip/knee, 0.38 abduction
     N m s/rad), i.e. a linear torque-speed curve reaching zero net torque at
@@ -97,10 +98,30 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
     the block top (x within the block, z > height + foot radius - 1 cm).
     ``info["height"]`` and ``info["x"]`` carry the task parameters.
 
+    ## Versions
+    * v0: the MJCF's physics (dt 2 ms, geom solref 0.004 s = 2 dt), 15 substeps.
+    * v1: ``timestep=0.005, frame_skip=6, contact_timeconst=0.01`` (``envs.V1_KWARGS``):
+      dt 5 ms as legged_gym / MuJoCo Playground, the same 30 ms control step (so the
+      600-step horizon, gamma and the PPO preset keep their meaning), contact time
+      constant 2 x dt (MuJoCo's stable minimum). Deviation from v0: a coarser
+      integration, softer contacts (the trunk stands ~1 mm lower, landings penetrate
+      a few mm more); about 2x the env steps per second. v0's CTO buffers do not
+      replay on v1 (open-loop jumps are dt-sensitive): v1 has its own.
+
+    ## Training aids (deviations from seed 000, all off by default; envs.laikago.aids)
+    ``success_end_steps`` (truncate N steps after the first success),
+    ``success_bonus`` (once, at the first success), ``x_curriculum`` ([x0, dx]:
+    block x ~ U[0, x_max], x_max from x0 growing by dx per successful episode),
+    ``height_levels`` / ``height_start_level`` (legged_gym-style adaptive levels:
+    height ~ U[0, 0.4 k / levels] at level k, up after a success, down after a
+    failure). Meant for training envs only (bench's ``train_env_kwargs``); every
+    evaluation is on the task above.
+
     ## Arguments
-    task, height, x, height_range, x_range, block_width, frame_skip,
-    forward_reward_weight, ctrl_cost_weight, orientation_cost_weight,
+    task, height, x, height_range, x_range, block_width, frame_skip, timestep,
+    contact_timeconst, forward_reward_weight, ctrl_cost_weight, orientation_cost_weight,
     min_up_z, min_trunk_height, joint_limit_tolerance, max_speed, reset_noise_scale,
+    success_end_steps, success_bonus, x_curriculum, height_levels, height_start_level,
     render_mode, width, height_px, camera_name, default_camera_config.
     """
 
@@ -115,6 +136,8 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         x_range: tuple[float, float] = (0.0, 10.0),
         block_width: float | None = None,
         frame_skip: int = FRAME_SKIP,
+        timestep: float | None = None,
+        contact_timeconst: float | None = None,
         forward_reward_weight: float = 1.0,
         ctrl_cost_weight: float = 0.01,
         orientation_cost_weight: float = 0.5,
@@ -123,6 +146,11 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         joint_limit_tolerance: float = 0.1,
         max_speed: float = 100.0,
         reset_noise_scale: float = 0.02,
+        success_end_steps: int | None = None,
+        success_bonus: float = 0.0,
+        x_curriculum: tuple[float, float] | None = None,
+        height_levels: int | None = None,
+        height_start_level: int = 1,
         render_mode: str | None = None,
         width: int = 480,
         height_px: int = 360,
@@ -133,11 +161,14 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
             raise ValueError(f"task must be 'jump_up' or 'hurdle', got {task!r}")
         utils.EzPickle.__init__(
             self, task=task, height=height, x=x, height_range=height_range, x_range=x_range,
-            block_width=block_width, frame_skip=frame_skip, forward_reward_weight=forward_reward_weight,
+            block_width=block_width, frame_skip=frame_skip, timestep=timestep,
+            contact_timeconst=contact_timeconst, forward_reward_weight=forward_reward_weight,
             ctrl_cost_weight=ctrl_cost_weight, orientation_cost_weight=orientation_cost_weight,
             min_up_z=min_up_z, min_trunk_height=min_trunk_height,
             joint_limit_tolerance=joint_limit_tolerance, max_speed=max_speed,
-            reset_noise_scale=reset_noise_scale, render_mode=render_mode, width=width,
+            reset_noise_scale=reset_noise_scale, success_end_steps=success_end_steps,
+            success_bonus=success_bonus, x_curriculum=x_curriculum, height_levels=height_levels,
+            height_start_level=height_start_level, render_mode=render_mode, width=width,
             height_px=height_px, camera_name=camera_name, default_camera_config=default_camera_config,
         )
         self.task_kind = task
@@ -152,6 +183,14 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         self._forward_reward_weight = forward_reward_weight
         self._ctrl_cost_weight = ctrl_cost_weight
         self._orientation_cost_weight = orientation_cost_weight
+        for name, v in (("timestep", timestep), ("contact_timeconst", contact_timeconst)):
+            if v is not None and not (isinstance(v, (int, float)) and 0 < v < 1):
+                raise ValueError(f"{name} must be None (the MJCF's) or seconds in (0, 1), got {v!r}")
+        self.aids = Aids.from_kwargs(
+            success_end_steps=success_end_steps, success_bonus=success_bonus, x_curriculum=x_curriculum,
+            height_levels=height_levels, height_start_level=height_start_level,
+        )
+        self.curriculum = Curriculum(self.aids, self._height_range, self._x_range)
 
         MujocoEnv.__init__(
             self,
@@ -164,6 +203,10 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
             camera_name=camera_name if default_camera_config is None else None,
             default_camera_config=default_camera_config,
         )
+        if timestep is not None:  # v1: before anything reads self.dt
+            self.model.opt.timestep = float(timestep)
+        if contact_timeconst is not None:
+            self.model.geom_solref[:, 0] = float(contact_timeconst)
         self.metadata = {
             "render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"],
             "render_fps": int(np.round(1.0 / self.dt)),
@@ -180,6 +223,8 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         self._prev_action = np.zeros(12)
         self._is_success = False
         self._warnings_at_reset = 0
+        self._episode_steps = 0
+        self._steps_since_success = 0
 
     # ------------------------------------------------------------------ task
     def _sample_task(self, options: dict | None) -> Task:
@@ -190,14 +235,16 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         h = check_task_param("height", options["height"]) if "height" in options else self._fixed_height
         x = check_task_param("x", options["x"]) if "x" in options else self._fixed_x
         if h is None:
-            h = self.np_random.uniform(*self._height_range)
+            h = self.np_random.uniform(*self.curriculum.height_range())
         if x is None:
-            x = self.np_random.uniform(*self._x_range)
+            x = self.np_random.uniform(*self.curriculum.x_range())
         return Task(self.task_kind, float(h), float(x), self._block_width)
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super(MujocoEnv, self).reset(seed=seed)
+        if self._episode_steps > 0:  # the previous episode's outcome moves the curricula
+            self.curriculum.end_episode(self._is_success)
         self.current_task = self._sample_task(options)
         apply_block(self.model, self.current_task)
         mujoco.mj_resetData(self.model, self.data)
@@ -217,6 +264,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         mujoco.mj_forward(self.model, self.data)
         self._prev_action = np.zeros(12)
         self._is_success = False
+        self._episode_steps = self._steps_since_success = 0
         self._warnings_at_reset = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         return self._get_obs()
 
@@ -264,7 +312,16 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         reward, reward_info = self._get_rew(terms)
         bad = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) > self._warnings_at_reset
         terminated = bool(terms["terminated"]) or bad
+        first_success = bool(terms["success"]) and not self._is_success
         self._is_success = self._is_success or bool(terms["success"])
+        self._episode_steps += 1
+        truncated = False
+        if self.aids.success_bonus:
+            reward_info["reward_success"] = self.aids.success_bonus if first_success else 0.0
+            reward += reward_info["reward_success"]
+        if self._is_success and self.aids.success_end_steps is not None:
+            truncated = self._steps_since_success >= self.aids.success_end_steps and not terminated
+            self._steps_since_success += 1
         info = {
             "x_position": float(self.data.qpos[0]),
             "x_velocity": float(terms["x_velocity"]),
@@ -281,7 +338,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         obs = self._get_obs()
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, info
+        return obs, reward, terminated, truncated, info
 
     def _get_rew(self, terms: dict[str, np.ndarray]) -> tuple[float, dict[str, float]]:
         reward_info = {
