@@ -36,6 +36,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--workers", type=int, default=2, help="mujoco.rollout threads (results do not depend on it)")
     p.add_argument("--quiet", action="store_true", help="no progress lines (one per stage and every few generations)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env-version", default="v0", choices=("v0", "v1"),
+                   help="env version: v0 (seed 000's, the committed buffers) or v1 (5 ms physics); default v0")
     p.add_argument("--out", type=Path, default=None, help="run folder (default $BENCH_HOME/cto/<task>, or runs/cto/<task>)")
     p.add_argument("--reports", type=Path, default=None,
                    help="also write the table/curves/strip to this folder (e.g. reports/cto)")
@@ -72,7 +74,8 @@ def run(args) -> int:
     cfg = CTOConfig(task=_task(args.task), stages=args.stages, max_height=args.max_height, x=args.x,
                     iterations=args.iterations, extra_iterations=args.extra_iterations, popsize=args.popsize,
                     sigma0=args.sigma0, sigma_warm=args.sigma_warm, horizon_steps=args.horizon_steps,
-                    knot_steps=args.knot_steps, seed=args.seed, workers=args.workers)
+                    knot_steps=args.knot_steps, seed=args.seed, workers=args.workers,
+                    env_version=args.env_version)
     cfg.validate()
     out = args.out or output_root() / "cto" / cfg.task
     if args.reports is not None:

@@ -30,7 +30,7 @@ def measure_rate(cfg, repeats: int = 7) -> dict:
     from envs.laikago import ACTION_SCALE, STAND_POSE
 
     h = cfg.heights()[-1]
-    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
     rng = np.random.default_rng(cfg.seed)
     xs = cfg.sigma0 * rng.standard_normal((cfg.popsize, cfg.par.dim))
     model = ev.ro._model_for(ev.task)

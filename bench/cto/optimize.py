@@ -48,6 +48,7 @@ from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
 from bench.errors import UserError
 
 ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
+ENV_VERSIONS = ("v0", "v1")  # envs/__init__.py: v1 = 5 ms physics (its own buffers)
 TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
 RESET_SEED = 0
 ENV_KWARGS = {"reset_noise_scale": 0.0}
@@ -68,6 +69,11 @@ class CTOConfig:
     knot_steps: int = 5
     seed: int = 0
     workers: int = 2
+    env_version: str = "v0"
+
+    @property
+    def env_id(self) -> str:
+        return env_id_for(self.task, self.env_version)
 
     @property
     def par(self) -> Parametrisation:
@@ -81,6 +87,8 @@ class CTOConfig:
     def validate(self) -> None:
         if self.task not in ENV_IDS:
             raise UserError(f"--task must be one of {sorted(ENV_IDS)}, got '{self.task}'")
+        if self.env_version not in ENV_VERSIONS:
+            raise UserError(f"--env-version must be one of {', '.join(ENV_VERSIONS)}, got '{self.env_version}'")
         if self.stages < 1:
             raise UserError(f"--stages must be >= 1, got {self.stages}")
         lo, hi = TASK_HEIGHT_RANGE
@@ -105,6 +113,8 @@ class CTOConfig:
         """What must match for a resume (workers may differ: results do not depend on it)."""
         d = asdict(self)
         d.pop("workers")
+        if d["env_version"] == "v0":  # as before versions existed, so v0 folders still resume
+            d.pop("env_version")
         return d
 
 
@@ -127,21 +137,27 @@ class StageResult:
         return d
 
 
-def make_env(task: str, **extra):
+def env_id_for(task: str, version: str = "v0") -> str:
+    """The Gymnasium id of ``task`` at env ``version`` (``LaikagoHurdle-v1``)."""
+    return ENV_IDS[task][: -len("v0")] + version
+
+
+def make_env(task: str, version: str = "v0", **extra):
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the ids)
 
-    return gym.make(ENV_IDS[task], **ENV_KWARGS, **extra)
+    return gym.make(env_id_for(task, version), **ENV_KWARGS, **extra)
 
 
 class Evaluator:
     """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
 
-    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int):
+    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int,
+                 version: str = "v0"):
         from envs.laikago import OpenLoopRollout
 
-        self.env = make_env(task)
+        self.env = make_env(task, version)
         self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
         self.task = self.env.unwrapped.current_task
         self.par = par
@@ -294,7 +310,7 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
             log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "
                 f"success {r.is_success})")
         else:
-            ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+            ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
             try:
                 r = run_stage(ev, mean, sigma, cfg, k, cfg.seed + k, log=log, evals_before=evals,
                               partial=_partial_path(out, k))
@@ -321,7 +337,7 @@ def run_vanilla(cfg: CTOConfig, out: Path, total_evaluations: int,
         log(f"vanilla: resumed from checkpoint (best {r.best_objective:.2f}, success {r.is_success})")
         return r
     h = cfg.heights()[-1]
-    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
     try:
         r = run_stage(ev, np.zeros(cfg.par.dim), cfg.sigma0, cfg, 0, cfg.seed + 1000,
                       max_evaluations=total_evaluations, early_stop=False, log=log, label="vanilla ",

@@ -35,7 +35,7 @@ def comparison_table(out: Path, task: str | None = None):
     cum = np.cumsum([s["evaluations"] for s in mc["stages"]])
     hardest = float(cur.heights[-1])
     for k, st in enumerate(cur.manifest["stages"]):
-        ev = Evaluator(cur.task, st["height"], st["x"], par, 1)
+        ev = Evaluator(cur.task, st["height"], st["x"], par, 1, cur.env_id.rsplit("-", 1)[1])
         try:
             f, res = ev(par_p[None])
         finally:
