@@ -27,7 +27,7 @@ from envs.laikago.spec import (
     check_task_param,
     standing_qpos,
 )
-from envs.laikago.terms import step_terms
+from envs.laikago.terms import step_terms_one
 
 
 class LaikagoEnv(MujocoEnv, utils.EzPickle):
@@ -304,8 +304,8 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
         x_before = self.data.qpos[0]
         self.data.ctrl[:] = STAND_POSE + ACTION_SCALE * a
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        terms = step_terms(
-            np.asarray(x_before), self.data.qpos, self.data.qvel, self.data.sensordata, a,
+        terms = step_terms_one(
+            float(x_before), self.data.qpos, self.data.qvel, self.data.sensordata, a,
             self.current_task, self.params,
         )
         self._prev_action = a

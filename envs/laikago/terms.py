@@ -86,3 +86,56 @@ def step_terms(
         "nonfinite": nonfinite,
         "success": success,
     }
+
+
+_LO, _HI = _JOINT_RANGE[:, 0].copy(), _JOINT_RANGE[:, 1].copy()
+
+
+def step_terms_one(
+    x_before: float,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    sensordata: np.ndarray,
+    action: np.ndarray,
+    task: Task,
+    p: TermParams,
+) -> dict[str, float | bool]:
+    """:func:`step_terms` for one state (what ``env.step`` calls), in Python floats.
+
+    The same operations in the same order on IEEE doubles, so every value equals the
+    batched one bit for bit (tested); about 10x less Python/numpy overhead per call.
+    """
+    x, z = float(qpos[0]), float(qpos[2])
+    qx, qy, qz = float(qpos[4]), float(qpos[5]), float(qpos[6])
+    x_velocity = (x - x_before) / p.dt
+    reward_forward = p.forward_reward_weight * x_velocity
+    a = action.tolist()
+    ss = a[0] * a[0]
+    for v in a[1:]:
+        ss = ss + v * v
+    reward_ctrl = -p.ctrl_cost_weight * ss
+    reward_orientation = -p.orientation_cost_weight * (4.0 * (qx * qx + qy * qy + qz * qz))
+    reward = reward_forward + reward_ctrl + reward_orientation
+    up_z = 1.0 - 2.0 * (qx * qx + qy * qy)
+    overturned = up_z < p.min_up_z
+    support = task.height if (task.near <= x <= task.far) else 0.0
+    trunk_low = (z - support) < p.min_trunk_height
+    q = qpos[7:19]
+    # max(lo - q, q - hi, 0) > tol  <=>  max(lo - q, q - hi) > tol  (tol >= 0; NaN: False in both)
+    joint_limit = bool((np.maximum(_LO - q, q - _HI) > p.joint_limit_tolerance).any())
+    nonfinite = not (np.isfinite(qpos).all() and np.isfinite(qvel).all()) or bool((np.abs(qvel) > p.max_speed).any())
+    terminated = overturned or trunk_low or joint_limit or nonfinite
+    if task.kind == "hurdle":
+        success = x >= task.far + SUCCESS_DISTANCE
+    else:
+        feet = sensordata[_SENS_FOOT].tolist()
+        near, far, top = task.near, task.far, task.height + FOOT_RADIUS - 0.01
+        success = x >= near + SUCCESS_DISTANCE and all(
+            near < feet[3 * i] < far and feet[3 * i + 2] > top for i in range(4)
+        )
+    return {
+        "reward": reward, "reward_forward": reward_forward, "reward_ctrl": reward_ctrl,
+        "reward_orientation": reward_orientation, "x_velocity": x_velocity, "up_z": up_z,
+        "terminated": terminated, "overturned": overturned, "trunk_low": trunk_low,
+        "joint_limit": joint_limit, "nonfinite": nonfinite, "success": success and not terminated,
+    }
