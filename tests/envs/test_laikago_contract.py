@@ -43,7 +43,9 @@ def test_make_spaces_and_time_limit(env_id):
     assert np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
     assert env.observation_space.shape == (OBS_DIM,)
     assert env.unwrapped.dt == pytest.approx(0.03)
-    assert env.unwrapped.model.opt.timestep == pytest.approx(0.002)
+    timestep, substeps = envs.PHYSICS[env_id.rsplit("-", 1)[1]]  # v0: 2 ms x 15, v1: 5 ms x 6
+    assert env.unwrapped.model.opt.timestep == pytest.approx(timestep)
+    assert env.unwrapped.frame_skip == substeps
     obs, info = env.reset(seed=1)
     assert obs.shape == (OBS_DIM,) and np.all(np.isfinite(obs))
 
@@ -64,9 +66,10 @@ def test_gymnasium_check_env(env_id):
 def test_sb3_check_env(env_id):
     from stable_baselines3.common.env_checker import check_env
 
+    env = gym.make(env_id).unwrapped  # made outside: gymnasium warns that v0 has a newer version
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(gym.make(env_id).unwrapped, warn=True)
+        check_env(env, warn=True)
 
 
 def test_reward_equals_sum_of_info_terms(env_id):
