@@ -231,3 +231,18 @@ def test_train_env_kwargs_errors_are_one_line():
     assert "not supported by LaikagoJumpUp-v0" in str(exc.value) and "\n" not in str(exc.value)
     with pytest.raises(UserError, match="'train_env_kwargs' .* must be dict or null"):
         _hp("LaikagoJumpUp-v1", [1, 2])
+
+
+def test_v1_presets_equal_v0s_for_both_methods_and_the_pilot_grid_adds_the_aids():
+    from bench.config import resolve_hyperparams
+    from bench.grid.spec import load_grid
+
+    for task in ("JumpUp", "Hurdle"):
+        v0, v1 = (resolve_hyperparams("ppo", f"Laikago{task}-{v}") for v in ("v0", "v1"))
+        assert v1 == v0 and v1["n_envs"] == 16 and v1["train_env_kwargs"] is None
+        cto = resolve_hyperparams("cto-rl", f"Laikago{task}-v1")
+        assert {k: cto[k] for k in v1} == v1  # cto-rl: the same PPO settings (+ its wrapper's keys)
+    (spec,) = load_grid("cto-rl-v2-pilot").specs("x")
+    assert (spec.env, spec.algo, spec.seed, spec.timesteps) == ("LaikagoJumpUp-v1", "ppo", 0, 2_000_000)
+    hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, None, spec.overrides)
+    assert Aids.from_kwargs(**hp["train_env_kwargs"]) == Aids(10, 20.0, (1.0, 0.5), 8, 1)
