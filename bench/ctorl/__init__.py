@@ -7,8 +7,13 @@ model loads with ``PPO.load``) plus three hooks read from here:
   like the others and never passed to PPO;
 * :func:`validate` (``validator``): range checks and the buffer load, called by
   ``bench train`` / ``grid`` / ``tune`` before anything is written;
-* :func:`wrap_env` (``env_wrapper``): the :class:`~bench.ctorl.imitation.CTOImitation`
-  wrapper around every training, evaluation and test env.
+* :func:`wrap_env` (``env_wrapper``): the imitation wrapper around every training, evaluation and
+  test env, of the version the ``imitation`` hyperparameter names: ``v2``
+  (:class:`~bench.ctorl.imitation_v2.ImitationV2`, the default for new runs) or ``v1``
+  (:class:`~bench.ctorl.imitation.CTOImitation`, the seed-000 campaign's). A manifest without the
+  key (every run before v2) rebuilds v1, so committed runs evaluate as before; ``rsi`` / ``rsi_prob``
+  ``null`` take the version's default (v1 off / 0.9, v2 on / 0.5) and committed manifests record
+  their values.
 
 The default buffer (``buffer: null``) is the committed seed-0 curricular buffer of the env's
 task, shipped as package data in ``bench/ctorl/buffers/`` (copies of
@@ -29,6 +34,8 @@ BUFFER_DIR = Path(__file__).parent / "buffers"
 CLOCKS = ("time", "space")  # the imitation wrapper's reference clocks (bench.ctorl.imitation)
 
 HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
+    "imitation": ((str,), "v2", "imitation wrapper: v2 (bench.ctorl.imitation_v2) or v1 (bench.ctorl.imitation, "
+                                "the seed-000 campaign's; a manifest without this key is v1)"),
     "w_imi": ((float,), 0.5, "imitation weight w_I in [0, 1]: r = w_I r_imi + (1 - w_I) r_task"),
     "buffer": ((str,), None, "CTO buffer (folder or buffer.npz); null = the committed seed-0 buffer of the task"),
     "start_tol": ((float,), 0.05, "m: the reference clock starts when the trunk is this close to s_0 (block-relative)"),
@@ -37,12 +44,25 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "k_ee": ((float,), 40.0, "foot-position kernel scale (motion_imitation 40)"),
     "k_root_pose": ((float,), 20.0, "trunk position/orientation kernel scale (motion_imitation 20)"),
     "k_root_vel": ((float,), 2.0, "trunk velocity kernel scale (motion_imitation 2)"),
-    "rsi": ((bool,), False, "reference state initialisation at training resets (DeepMimic RSI)"),
-    "rsi_prob": ((float,), 0.9, "with rsi: probability of starting in a reference state (motion_imitation 0.9)"),
+    "rsi": ((bool, type(None)), None, "reference state initialisation at training resets (DeepMimic RSI); "
+                                      "null = the version's default (v1 off, v2 on)"),
+    "rsi_prob": ((float, type(None)), None, "with rsi: probability of starting in a reference state; null = the "
+                                            "version's default (v1 0.9 as motion_imitation, v2 0.5)"),
     "residual": ((bool,), False, "residual actions: the env gets clip(reference action + policy action)"),
     "clock": ((str,), "time", "reference clock: time (one reference step per env step, seed 000) or space "
-                              "(the reference state at the robot's block-relative x)"),
+                              "(the reference state at the robot's block-relative x); v1 only"),
+    # v2 only (bench.ctorl.imitation_v2); v1 ignores them and its k_* scales are v1 only
+    "handover": ((int,), 10, "v2: the clock starts at the nearest reference phase in 0..handover steps"),
+    "et_dist": ((float,), 0.3, "v2: early termination when the trunk is this far (m) from the reference's"),
+    "et_rot": ((float,), 0.8, "v2: early termination when the trunk orientation is this far (rad) off"),
+    "kernel_at_step": ((float,), 0.5, "v2: each kernel's value at the reference's mean consecutive-frame error"),
+    "task_bound": ((float,), 1.0, "v2: the task reward is clipped to +-task_bound while imitating"),
+    "future": ((list,), [1, 5, 10], "v2: reference frames (steps ahead of the clock) in the observation"),
+    "reset_height": ((float, type(None)), None, "v2: fixed block height at training resets (null = the env's)"),
+    "reset_x": ((float, type(None)), None, "v2: fixed block distance at training resets (null = the env's)"),
 }
+VERSIONS = ("v1", "v2")
+_V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -78,25 +98,53 @@ def load_for_env(hp: dict[str, Any], env_id: str):
     return buf
 
 
+def version(hp: dict[str, Any]) -> str:
+    """The wrapper version the hyperparameters name; v1 when the key is absent (manifests before v2)."""
+    return hp.get("imitation", "v1")
+
+
 def params_from(hp: dict[str, Any]):
+    """The v1 wrapper's ImitationParams (``null`` rsi / rsi_prob: v1's defaults)."""
     from bench.ctorl.imitation import ImitationParams
 
-    keys = ImitationParams.__dataclass_fields__
-    return ImitationParams(**{k: hp.get(k, HYPERPARAMS[k][1]) for k in keys})
+    vals = {k: hp.get(k, HYPERPARAMS[k][1]) for k in ImitationParams.__dataclass_fields__}
+    return ImitationParams(**{k: _V1_DEFAULTS[k] if v is None and k in _V1_DEFAULTS else v for k, v in vals.items()})
 
 
 def validate(hp: dict[str, Any], env_entry) -> None:
     """One-line :class:`UserError` for out-of-range CTO-RL hyperparameters or an unusable buffer."""
     get = lambda k: hp.get(k, HYPERPARAMS[k][1])  # noqa: E731
+    if version(hp) not in VERSIONS:
+        raise UserError(f"hyperparameter 'imitation' must be one of {', '.join(VERSIONS)}, got {version(hp)!r}; "
+                        "fix the value")
     for key in ("w_imi", "rsi_prob"):
-        if not 0.0 <= float(get(key)) <= 1.0:
+        if get(key) is not None and not 0.0 <= float(get(key)) <= 1.0:
             raise UserError(f"hyperparameter '{key}' must be in [0, 1], got {get(key)}; fix the value")
-    for key in ("start_tol", "k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"):
+    if not 0.0 < float(get("kernel_at_step")) < 1.0:
+        raise UserError(f"hyperparameter 'kernel_at_step' must be in (0, 1), got {get('kernel_at_step')}; fix the value")
+    if int(get("handover")) < 0:
+        raise UserError(f"hyperparameter 'handover' must be >= 0 reference steps, got {get('handover')}; fix the value")
+    fut = get("future")
+    if not fut or not all(isinstance(o, int) and not isinstance(o, bool) and o >= 1 for o in fut):
+        raise UserError(f"hyperparameter 'future' must be a non-empty list of steps >= 1, got {fut!r}; "
+                        "e.g. --set future=[1,5,10]")
+    from envs import TASK_PARAM_RANGES
+
+    for key, param in (("reset_height", "height"), ("reset_x", "x")):
+        lo, hi = TASK_PARAM_RANGES[param]
+        if get(key) is not None and not lo <= float(get(key)) <= hi:
+            raise UserError(f"hyperparameter '{key}' must be in [{lo}, {hi}] (the env's {param} range), "
+                            f"got {get(key)}; fix the value")
+    for key in ("start_tol", "k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel", "et_dist", "et_rot",
+                "task_bound"):
         if not float(get(key)) > 0.0:
             raise UserError(f"hyperparameter '{key}' must be > 0, got {get(key)}; fix the value")
     if get("clock") not in CLOCKS:
         raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
                         "fix the value")
+    if version(hp) == "v2" and get("clock") != "time":
+        raise UserError(f"hyperparameter 'clock={get('clock')}' is a v1 option; imitation v2 hands over at the "
+                        "nearest phase and then runs in time: drop it or pass --set imitation=v1")
     if env_entry.family != "laikago":
         raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0, LaikagoHurdle-v0), "
                         f"not '{env_entry.id}'; pick one of those envs")
@@ -104,11 +152,16 @@ def validate(hp: dict[str, Any], env_entry) -> None:
 
 
 def wrap_env(env, hp: dict[str, Any], env_entry, training: bool):
-    """The registry's ``env_wrapper``: the imitation wrapper around ``env``."""
+    """The registry's ``env_wrapper``: the imitation wrapper of the version ``hp`` names around ``env``
+    (v1 for hyperparameters without ``imitation``, i.e. every manifest written before v2)."""
     from bench.ctorl.imitation import CTOImitation
+    from bench.ctorl.imitation_v2 import ImitationV2, params_v2
     from envs.laikago import LaikagoEnv
 
     validate(hp, env_entry)
     if not isinstance(env.unwrapped, LaikagoEnv):
         raise UserError(f"cto-rl needs a Laikago env, got {type(env.unwrapped).__name__}; pick a Laikago task")
-    return CTOImitation(env, load_for_env(hp, env_entry.id), params_from(hp), training=training)
+    buf = load_for_env(hp, env_entry.id)
+    if version(hp) == "v2":
+        return ImitationV2(env, buf, params_v2(hp), training=training)
+    return CTOImitation(env, buf, params_from(hp), training=training)

@@ -20,3 +20,9 @@ def make_wrapped():
     yield _make
     for env in made:
         env.close()
+
+
+@pytest.fixture
+def make_v1(make_wrapped):
+    """make_v1(...): make_wrapped with the v1 wrapper (the seed-000 campaign's, bench.ctorl.imitation)."""
+    return lambda *a, **hp: make_wrapped(*a, **{"imitation": "v1", **hp})

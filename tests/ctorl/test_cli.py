@@ -28,13 +28,14 @@ def test_smoke_train_loads_with_plain_ppo_and_evaluates(tmp_path, env):
     m = json.loads((run / "manifest.json").read_text())
     assert m["status"] == "complete" and m["algo_class"] == "stable_baselines3:PPO"
     assert m["hyperparams"]["w_imi"] == 0.25 and m["hyperparams"]["buffer"] is None
+    assert m["hyperparams"]["imitation"] == "v2"  # the default for new runs
     model = PPO.load(run / "model.zip", device="cpu")
-    assert model.observation_space.shape == (69,) and model.num_timesteps == m["steps_done"]
+    assert model.observation_space.shape == (55 + 2 + 3 * 19,) and model.num_timesteps == m["steps_done"]
     ev = pd.read_csv(run / "eval.csv")
     assert list(ev["timesteps"]) == [0, m["steps_done"]]
     if env != "LaikagoJumpUp-v0":
         return
-    # bench evaluate rebuilds the imitation wrapper from the manifest (a 55-input env would fail)
+    # bench evaluate rebuilds the v2 wrapper from the manifest (a 55- or 69-input env would fail)
     assert main(["evaluate", "--runs", str(tmp_path / "runs"), "--episodes", "1",
                  "--out", str(tmp_path / "rep")]) == 0
     eps = pd.read_csv(tmp_path / "rep" / "episodes.csv")
@@ -49,6 +50,21 @@ def test_smoke_train_loads_with_plain_ppo_and_evaluates(tmp_path, env):
     assert sp.loc[0, "reference_speed"] == pytest.approx(1.875, abs=1e-3) and pd.isna(sp.loc[0, "ratio"])
 
 
+def test_evaluate_rebuilds_the_v1_wrapper_of_a_committed_campaign_run(tmp_path):
+    """A committed v0-campaign run (manifest without 'imitation', a 69-input model) still evaluates."""
+    from pathlib import Path
+
+    src = Path(__file__).parents[2] / "results/cto-rl/campaign/LaikagoJumpUp-v0/cto-rl/seed0"
+    dst = tmp_path / "runs" / "LaikagoJumpUp-v0" / "cto-rl" / "seed0"
+    dst.mkdir(parents=True)
+    for name in ("manifest.json", "model.zip", "vecnormalize.pkl"):
+        shutil.copy(src / name, dst / name)
+    assert "imitation" not in json.loads((dst / "manifest.json").read_text())["hyperparams"]
+    assert main(["evaluate", "--runs", str(tmp_path / "runs"), "--episodes", "2", "--out", str(tmp_path / "rep")]) == 0
+    eps = pd.read_csv(tmp_path / "rep" / "episodes.csv")
+    assert len(eps) == 2 and set(eps["algo"]) == {"cto-rl"} and eps["length"].min() > 0
+
+
 def _buffer_copy(tmp_path, task="hurdle"):
     dst = tmp_path / "buf"
     dst.mkdir()
@@ -60,6 +76,11 @@ def _buffer_copy(tmp_path, task="hurdle"):
 @pytest.mark.parametrize("case, msg", [
     ("w_imi", "hyperparameter 'w_imi' must be in [0, 1], got 1.5"),
     ("clock", "hyperparameter 'clock' must be one of time, space, got 'phase'"),
+    ("version", "hyperparameter 'imitation' must be one of v1, v2, got 'v3'"),
+    ("v1_clock", "hyperparameter 'clock=space' is a v1 option"),
+    ("future", "hyperparameter 'future' must be a non-empty list of steps >= 1, got [0, 5]"),
+    ("kernel", "hyperparameter 'kernel_at_step' must be in (0, 1), got 1.0"),
+    ("reset_x", "hyperparameter 'reset_x' must be in [0.0, 10.0] (the env's x range), got 12.0"),
     ("missing", "not found (need buffer.npz and buffer.json)"),
     ("other_task", "is for task 'hurdle' (LaikagoHurdle-v0), not LaikagoJumpUp-v0"),
     ("corrupt", "is corrupt (checksum differs"),
@@ -72,6 +93,9 @@ def test_bad_input_is_one_line_before_anything_is_written(tmp_path, capsys, case
         extra = ["--set", "w_imi=1.5"]
     elif case == "clock":
         extra = ["--set", "clock=phase"]
+    elif case in ("version", "v1_clock", "future", "kernel", "reset_x"):
+        extra = ["--set", {"version": "imitation=v3", "v1_clock": "clock=space", "future": "future=[0,5]",
+                           "kernel": "kernel_at_step=1.0", "reset_x": "reset_x=12"}[case]]
     elif case == "missing":
         extra = ["--set", f"buffer={tmp_path / 'nowhere'}"]
     elif case == "other_task":

@@ -25,8 +25,8 @@ def _replay(env, k, actions=None, extra=3):
 
 
 @pytest.mark.parametrize("env_id, k", [("LaikagoJumpUp-v0", 0), ("LaikagoJumpUp-v0", 8), ("LaikagoHurdle-v0", 5)])
-def test_reference_replay_has_maximal_imitation_until_first_success(make_wrapped, env_id, k):
-    env = make_wrapped(env_id, w_imi=0.25)
+def test_reference_replay_has_maximal_imitation_until_first_success(make_v1, env_id, k):
+    env = make_v1(env_id, w_imi=0.25)
     F, infos, rewards = _replay(env, k)
     assert F == env.buffer.arrays["first_success_step"][k] + 1
     for t in range(F):  # steps 1..F reach reference states 1..F
@@ -40,17 +40,17 @@ def test_reference_replay_has_maximal_imitation_until_first_success(make_wrapped
         assert not i["imitating"] and i["r_imi"] == 0.0 and r == i["r_task"]
 
 
-def test_residual_mode_replays_the_reference_with_zero_policy_action(make_wrapped):
-    env = make_wrapped(residual=True)
+def test_residual_mode_replays_the_reference_with_zero_policy_action(make_v1):
+    env = make_v1(residual=True)
     F, infos, _ = _replay(env, 3, actions=np.zeros((200, 12)))
     assert all(i["r_imi"] == pytest.approx(1.0, abs=1e-12) for i in infos[:F])
     # without residual mode zero actions stand still and do not imitate the jump
-    F, infos, _ = _replay(make_wrapped(), 3, actions=np.zeros((200, 12)))
+    F, infos, _ = _replay(make_v1(), 3, actions=np.zeros((200, 12)))
     assert min(i["r_imi"] for i in infos[:F]) < 0.5
 
 
-def test_perturbing_the_state_lowers_imitation(make_wrapped):
-    env = make_wrapped()
+def test_perturbing_the_state_lowers_imitation(make_v1):
+    env = make_v1()
     env.reset(seed=0, options={"height": 0.2, "x": 0.0})
     base = env.unwrapped
     exact = env.imitation_terms()
@@ -69,8 +69,8 @@ def test_perturbing_the_state_lowers_imitation(make_wrapped):
     assert env.imitation_terms()["r_root_pose"] == pytest.approx(np.exp(-20.0 * 0.09))
 
 
-def test_clock_waits_at_s0_until_the_start_distance_is_reached(make_wrapped):
-    env = make_wrapped()
+def test_clock_waits_at_s0_until_the_start_distance_is_reached(make_v1):
+    env = make_v1()
     obs, info = env.reset(seed=0, options={"height": 0.3, "x": 2.0})
     assert info["ref_clock"] == -1 and not info["imitating"]
     assert obs.shape == (55 + EXTRA_OBS,) and obs[55] == 0.0 and obs[56] == 0.0
@@ -90,14 +90,14 @@ def test_clock_waits_at_s0_until_the_start_distance_is_reached(make_wrapped):
 
 
 @pytest.mark.parametrize("h, stage", [(0.0, 0), (0.01, 1), (0.05, 1), (0.0501, 2), (0.2, 4), (0.21, 5), (0.399, 8), (0.4, 8)])
-def test_stage_is_the_smallest_height_at_least_h(make_wrapped, h, stage):
-    env = make_wrapped()
+def test_stage_is_the_smallest_height_at_least_h(make_v1, h, stage):
+    env = make_v1()
     _, info = env.reset(seed=1, options={"height": h, "x": 5.0})
     assert info["ref_stage"] == stage and info["ref_height"] == pytest.approx(0.05 * stage)
 
 
-def test_env_samples_the_task_itself(make_wrapped):
-    env = make_wrapped()
+def test_env_samples_the_task_itself(make_v1):
+    env = make_v1()
     hs = []
     for s in range(40):
         _, info = env.reset(seed=s)
@@ -107,16 +107,16 @@ def test_env_samples_the_task_itself(make_wrapped):
     assert 0.0 <= min(hs) and max(hs) <= 0.4 and np.std(hs) > 0.05
 
 
-def test_evaluation_reward_is_the_task_reward(make_wrapped):
-    env = make_wrapped(training=False, w_imi=0.75)
+def test_evaluation_reward_is_the_task_reward(make_v1):
+    env = make_v1(training=False, w_imi=0.75)
     env.reset(seed=3, options={"height": 0.1, "x": 0.0})
     for t in range(30):
         _, r, term, _, info = env.step(env.buffer.arrays["actions"][2, t])
         assert r == info["r_task"] and info["r_imi"] == pytest.approx(1.0, abs=1e-12)
 
 
-def test_reference_state_initialisation(make_wrapped):
-    env = make_wrapped(rsi=True, rsi_prob=1.0)
+def test_reference_state_initialisation(make_v1):
+    env = make_v1(rsi=True, rsi_prob=1.0)
     clocks = set()
     for s in range(8):
         obs, info = env.reset(seed=s, options={"height": 0.4, "x": 3.0})
@@ -129,23 +129,23 @@ def test_reference_state_initialisation(make_wrapped):
         assert env.imitation_terms()["r_root_pose"] == pytest.approx(1.0)
     assert len(clocks) > 3
     # evaluation envs never start in a reference state
-    _, info = make_wrapped(training=False, rsi=True, rsi_prob=1.0).reset(seed=0, options={"x": 3.0})
+    _, info = make_v1(training=False, rsi=True, rsi_prob=1.0).reset(seed=0, options={"x": 3.0})
     assert info["ref_clock"] == -1
 
 
 @pytest.mark.parametrize("hp", [{}, {"rsi": True, "residual": True}])
-def test_env_checkers(make_wrapped, hp):
+def test_env_checkers(make_v1, hp):
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
-    gym_check(make_wrapped(noise=0.02, **hp), skip_render_check=True)
-    sb3_check(make_wrapped(noise=0.02, **hp), warn=True)
+    gym_check(make_v1(noise=0.02, **hp), skip_render_check=True)
+    sb3_check(make_v1(noise=0.02, **hp), warn=True)
 
 
-def test_reference_speed_is_distance_over_time_to_first_success(make_wrapped):
+def test_reference_speed_is_distance_over_time_to_first_success(make_v1):
     from bench.ctorl.speed import reference_speeds
 
-    buf = make_wrapped().buffer
+    buf = make_v1().buffer
     t = reference_speeds(buf)
     F = int(buf.arrays["first_success_step"][8]) + 1
     q = buf.arrays["qpos"][8]
@@ -166,10 +166,10 @@ def test_shipped_buffers_are_the_committed_seed0_buffers(task, env_id):
         assert shipped.with_suffix(f".{ext}").read_bytes() == committed.read_bytes()
 
 
-def test_space_clock_follows_the_robot_along_the_block(make_wrapped):
+def test_space_clock_follows_the_robot_along_the_block(make_v1):
     """clock=space: the reference state is the first one at or beyond the robot's block-relative x
     (running maximum), it never moves back, and the reference ends once the robot is past its end."""
-    env = make_wrapped(clock="space")
+    env = make_v1(clock="space")
     _, info = env.reset(seed=0, options={"height": 0.2, "x": 0.0})
     assert info["ref_clock"] == 0  # the env starts the trunk at the reference's start
     ref, base = env.ref, env.unwrapped
@@ -198,10 +198,10 @@ def test_space_clock_follows_the_robot_along_the_block(make_wrapped):
     assert past["ref_clock"] == ref.last + 1 and not past["imitating"] and r == past["r_task"] and past["r_imi"] == 0.0
 
 
-def test_space_clock_on_the_reference_itself_tracks_it(make_wrapped):
+def test_space_clock_on_the_reference_itself_tracks_it(make_v1):
     """Replaying a stage's own actions, the space clock is the time clock (the committed references move
     forward at every step) and imitation is exact."""
-    env = make_wrapped("LaikagoJumpUp-v0", clock="space")
+    env = make_v1("LaikagoJumpUp-v0", clock="space")
     F, infos, _ = _replay(env, 4)
     assert [i["ref_clock"] for i in infos[:F]] == list(range(1, F + 1))
     assert all(i["r_imi"] == pytest.approx(1.0, abs=1e-12) for i in infos[:F])
