@@ -60,6 +60,8 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "future": ((list,), [1, 5, 10], "v2: reference frames (steps ahead of the clock) in the observation"),
     "reset_height": ((float, type(None)), None, "v2: fixed block height at training resets (null = the env's)"),
     "reset_x": ((float, type(None)), None, "v2: fixed block distance at training resets (null = the env's)"),
+    "episode_after": ((int, type(None)), None, "v2: truncate training episodes this many steps after the "
+                                               "reference's end (null = the env's episode end)"),
 }
 VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
@@ -122,6 +124,9 @@ def validate(hp: dict[str, Any], env_entry) -> None:
             raise UserError(f"hyperparameter '{key}' must be in [0, 1], got {get(key)}; fix the value")
     if not 0.0 < float(get("kernel_at_step")) < 1.0:
         raise UserError(f"hyperparameter 'kernel_at_step' must be in (0, 1), got {get('kernel_at_step')}; fix the value")
+    if get("episode_after") is not None and int(get("episode_after")) < 1:
+        raise UserError(f"hyperparameter 'episode_after' must be >= 1 step or null, got {get('episode_after')}; "
+                        "fix the value")
     if int(get("handover")) < 0:
         raise UserError(f"hyperparameter 'handover' must be >= 0 reference steps, got {get('handover')}; fix the value")
     fut = get("future")

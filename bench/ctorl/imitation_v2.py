@@ -33,7 +33,9 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
   (clamped to 0..F; ``o - 1`` during the approach): joint angles (12), block-relative trunk position
   (3) and quaternion (4).
 * **Options**: ``residual`` (the env gets ``clip(a_ref + a)``), ``reset_height`` / ``reset_x`` (fix the
-  task at *training* resets, for single-stage pilots; evaluation keeps the env's task).
+  task at *training* resets, for single-stage pilots; evaluation keeps the env's task),
+  ``episode_after`` (training episodes are truncated that many steps after the reference's end, so
+  samples go to the jump rather than to running on after success; evaluation keeps the env's end).
 
 Terms (weights as motion_imitation's, sum 1): pose ``sum dq^2``; velocity ``sum ddq^2``; feet ``sum
 dx^2 + dy^2 + 3 dz^2`` (heading frame x, y relative to the trunk; z above the surface); root pose
@@ -77,6 +79,7 @@ class ImitationV2Params:
     residual: bool = False
     reset_height: float | None = None
     reset_x: float | None = None
+    episode_after: int | None = None
 
 
 @dataclass
@@ -242,7 +245,9 @@ class ImitationV2(CTOImitation):
         reward = w * r_imi + (1.0 - w) * task if self.training else float(r_task)
         info = {**info, "r_task": float(r_task), "r_imi": float(r_imi), **terms, **self._ref_info(),
                 "tracking_failed": failed}
-        return self._augment(obs), float(reward), bool(terminated or failed), truncated, info
+        n = self.params.episode_after
+        cut = self.training and n is not None and self.started and self.clock - self.ref.last >= n
+        return self._augment(obs), float(reward), bool(terminated or failed), bool(truncated or cut), info
 
 
 def params_v2(hp: dict[str, Any]) -> ImitationV2Params:

@@ -187,6 +187,19 @@ def test_training_reset_options_fix_the_task_and_evaluation_keeps_the_envs(make_
     assert len({round(ev.reset(seed=s)[1]["x"], 6) for s in range(3)}) == 3
 
 
+def test_episode_after_truncates_training_episodes_only(make_wrapped):
+    for training, n_steps in ((True, None), (False, 60)):
+        env = make_wrapped(training=training, **NO_RSI, episode_after=3)
+        env.reset(seed=0, options={"height": 0.4, "x": 0.0})
+        F = env.ref.last
+        for t in range(60):
+            _, _, term, trunc, info = env.step(env.buffer.arrays["actions"][8, t])
+            assert not term
+            if trunc:
+                break
+        assert (t + 1, info["ref_clock"]) == ((F + 3, F + 3) if training else (n_steps, 60)) and trunc is training
+
+
 def test_residual_replays_the_reference_with_zero_policy_action(make_wrapped):
     env = make_wrapped(**NO_RSI, residual=True)
     env.reset(seed=0, options={"height": 0.4, "x": 0.0})
