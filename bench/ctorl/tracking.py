@@ -1,0 +1,128 @@
+"""Tracking quality of a cto-rl run at one fixed task (issue 28's imitation pilot test).
+
+``python -m bench.ctorl.tracking --run DIR --height 0.4 --x 0 --episodes 40 --out DIR``: deterministic
+episodes of the run's final model (or ``--checkpoint``: its last checkpoint, for a run still
+training) in the evaluation wrapper rebuilt from the manifest (``training=False``: the env's task
+and episode end, no RSI, no early termination), from the env's noisy starts (``--noise`` rad on the
+joints, the env's default 0.02). Per episode: success, the steps spent imitating, the mean ``r_imi``
+and terms over those steps, and (v2 runs) the first imitated step at which the training wrapper's
+early-termination test would have fired (-1: never). Writes ``tracking.csv`` and ``summary.json``
+(success rate, mean ``r_imi`` while imitating over all imitated steps).
+
+Written by hand: the measurement is specific to this suite's wrapper; episodes use
+:class:`bench.evaluate.LoadedRun` (model + VecNormalize) like ``bench evaluate``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench.errors import UserError
+
+TERM_NAMES = ("r_pose", "r_vel", "r_ee", "r_root_pose", "r_root_vel")
+
+
+def load(run_dir: Path, checkpoint: bool):
+    """A :class:`bench.evaluate.LoadedRun` of the final model, or of the last checkpoint."""
+    from bench.evaluate import LoadedRun, load_run
+    from bench.io import read_json
+    from bench.registry import get_algo
+
+    if not checkpoint:
+        try:
+            return load_run(run_dir)
+        except ValueError as exc:
+            raise UserError(f"run '{run_dir}' cannot be evaluated: {exc}; pass --checkpoint for a run in progress")
+    ck = run_dir / "checkpoints"
+    if not (ck / "model.zip").is_file():
+        raise UserError(f"run '{run_dir}' has no checkpoints/model.zip yet; wait for its first checkpoint")
+    manifest = read_json(run_dir / "manifest.json")
+    run = LoadedRun(run_dir, manifest, get_algo(manifest["algo"]).load_class().load(str(ck / "model.zip"), device="cpu"))
+    if (manifest.get("hyperparams") or {}).get("normalize"):
+        with open(ck / "vecnormalize.pkl", "rb") as fh:
+            run.vecnormalize = pickle.load(fh)
+    return run
+
+
+def measure(run, height: float, x: float, episodes: int, noise: float, seed_base: int = 10_000) -> list[dict]:
+    from bench.registry import get_algo, get_env
+
+    entry = get_env(run.manifest["env"])
+    env = get_algo(run.manifest["algo"]).wrap_env(entry.make(reset_noise_scale=noise),
+                                                  run.manifest.get("hyperparams") or {}, entry, training=False)
+    rows = []
+    try:
+        for i in range(episodes):
+            obs, _ = env.reset(seed=seed_base + i, options={"height": height, "x": x})
+            terms: list[list[float]] = []
+            failed_at, done, length, info = -1, False, 0, {}
+            while not done:
+                action, _ = run.model.predict(run.normalize(obs), deterministic=True)
+                obs, _, terminated, truncated, info = env.step(action)
+                length += 1
+                done = terminated or truncated
+                if info["imitating"]:
+                    terms.append([info["r_imi"], *(info[t] for t in TERM_NAMES)])
+                    if failed_at < 0 and hasattr(env, "tracking_failed") and env.tracking_failed():
+                        failed_at = int(info["ref_clock"])
+            t = np.asarray(terms) if terms else np.full((1, 1 + len(TERM_NAMES)), np.nan)
+            rows.append({"episode": i, "is_success": bool(info.get("is_success")), "length": length,
+                         "imitating_steps": len(terms), "r_imi_sum": float(np.nansum(t[:, 0])),
+                         "r_imi_mean": float(np.nanmean(t[:, 0])), **{f"{n}_mean": float(np.nanmean(t[:, j + 1]))
+                                                                       for j, n in enumerate(TERM_NAMES)},
+                         "tracking_failed_at": failed_at, "ref_length": int(info.get("ref_length", -1))})
+    finally:
+        env.close()
+    return rows
+
+
+def summary(rows: list[dict], **meta: Any) -> dict[str, Any]:
+    steps = sum(r["imitating_steps"] for r in rows)
+    return {**meta, "episodes": len(rows), "success_rate": float(np.mean([r["is_success"] for r in rows])),
+            "r_imi_while_imitating": sum(r["r_imi_sum"] for r in rows) / steps if steps else float("nan"),
+            "imitating_steps": steps,
+            "tracking_failures": int(sum(r["tracking_failed_at"] >= 0 for r in rows))}
+
+
+def main(argv: list[str] | None = None) -> int:
+    import pandas as pd
+
+    from bench.io import atomic_write_csv, atomic_write_json, ensure_writable_dir
+
+    ap = argparse.ArgumentParser(prog="python -m bench.ctorl.tracking", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--run", type=Path, required=True, help="a cto-rl run folder (<out>/<env>/cto-rl/seed<k>)")
+    ap.add_argument("--checkpoint", action="store_true", help="use the last checkpoint (a run still training)")
+    ap.add_argument("--height", type=float, default=0.4)
+    ap.add_argument("--x", type=float, default=0.0)
+    ap.add_argument("--noise", type=float, default=0.02, help="reset noise on the joint angles (rad)")
+    ap.add_argument("--episodes", type=int, default=40)
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args(argv)
+    try:
+        if a.episodes < 1:
+            raise UserError(f"--episodes must be >= 1, got {a.episodes}")
+        if not (a.run / "manifest.json").is_file():
+            raise UserError(f"'{a.run}' is not a run folder (no manifest.json); pass <out>/<env>/cto-rl/seed<k>")
+        run = load(a.run, a.checkpoint)
+        if run.manifest.get("algo") != "cto-rl":
+            raise UserError(f"'{a.run}' is a {run.manifest.get('algo')} run, not cto-rl; pass a cto-rl run folder")
+        ensure_writable_dir(a.out)
+        rows = measure(run, a.height, a.x, a.episodes, a.noise)
+    except UserError as exc:
+        print(f"error: {exc}", file=__import__("sys").stderr)
+        return 2
+    atomic_write_csv(a.out / "tracking.csv", pd.DataFrame(rows))
+    steps = int(run.model.num_timesteps)
+    atomic_write_json(a.out / "summary.json", summary(rows, run=a.run.name, steps=steps, height=a.height, x=a.x,
+                                                      noise=a.noise, checkpoint=a.checkpoint))
+    print(pd.Series(summary(rows, steps=steps)).to_string())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,37 @@
+"""bench.ctorl.tracking: the pilot's tracking measurement on a tiny trained v2 run."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from bench.cli import main
+from bench.ctorl.tracking import main as tracking_main
+
+SMOKE = ["--set", "n_envs=1", "--set", "n_steps=64", "--set", "batch_size=64", "--set", "n_epochs=1",
+         "--set", "net_arch=[16]"]
+
+
+def test_tracking_summary_is_the_mean_over_imitated_steps(tmp_path, capsys):
+    assert main(["train", "--algo", "cto-rl", "--env", "LaikagoJumpUp-v0", "--timesteps", "128", *SMOKE,
+                 "--set", "reset_height=0.4", "--set", "reset_x=0.0", "--eval-freq", "0", "--no-progress",
+                 "--out", str(tmp_path / "runs")]) == 0
+    run = tmp_path / "runs" / "LaikagoJumpUp-v0" / "cto-rl" / "seed0"
+    assert tracking_main(["--run", str(run), "--episodes", "3", "--out", str(tmp_path / "tr")]) == 0
+    rows = pd.read_csv(tmp_path / "tr" / "tracking.csv")
+    s = json.loads((tmp_path / "tr" / "summary.json").read_text())
+    assert len(rows) == 3 and s["episodes"] == 3 and s["steps"] == 128 and s["height"] == 0.4
+    # x = 0: the env starts the robot at the reference's start, so every episode imitates from step 1
+    assert (rows["imitating_steps"] >= 1).all() and (rows["imitating_steps"] <= rows["ref_length"] + 1).all()
+    assert s["r_imi_while_imitating"] == pytest.approx(rows["r_imi_sum"].sum() / rows["imitating_steps"].sum())
+    assert 0.0 <= s["r_imi_while_imitating"] <= 1.0
+    assert s["success_rate"] == rows["is_success"].mean() and s["imitating_steps"] == rows["imitating_steps"].sum()
+    assert s["tracking_failures"] == int((rows["tracking_failed_at"] >= 0).sum())
+    # a run that is still training: one error line without --checkpoint, and no checkpoint yet
+    capsys.readouterr()
+    m = json.loads((run / "manifest.json").read_text())
+    (run / "manifest.json").write_text(json.dumps({**m, "status": "running"}))
+    assert tracking_main(["--run", str(run), "--out", str(tmp_path / "tr2")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "pass --checkpoint" in err and "\n" not in err
+    assert not (tmp_path / "tr2").exists()
