@@ -6,7 +6,8 @@ training) in the evaluation wrapper rebuilt from the manifest (``training=False`
 and episode end, no RSI, no early termination), from the env's noisy starts (``--noise`` rad on the
 joints, the env's default 0.02). Per episode: success, the steps spent imitating, the mean ``r_imi``
 and terms over those steps, and (v2 runs) the first imitated step at which the training wrapper's
-early-termination test would have fired (-1: never). Writes ``tracking.csv`` and ``summary.json``
+early-termination test would have fired (-1: never). An episode is cut at its first success after
+the reference's end (the env latches ``is_success``, so the rest cannot change it). Writes ``tracking.csv`` and ``summary.json``
 (success rate, mean ``r_imi`` while imitating over all imitated steps).
 
 Written by hand: the measurement is specific to this suite's wrapper; episodes use
@@ -65,7 +66,8 @@ def measure(run, height: float, x: float, episodes: int, noise: float, seed_base
                 action, _ = run.model.predict(run.normalize(obs), deterministic=True)
                 obs, _, terminated, truncated, info = env.step(action)
                 length += 1
-                done = terminated or truncated
+                # the env latches success: once past the reference, the rest cannot change the result
+                done = terminated or truncated or (info["is_success"] and info["ref_clock"] > info["ref_length"])
                 if info["imitating"]:
                     terms.append([info["r_imi"], *(info[t] for t in TERM_NAMES)])
                     if failed_at < 0 and hasattr(env, "tracking_failed") and env.tracking_failed():
