@@ -65,6 +65,9 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
 }
 VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
+_ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
+         "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
+                "reset_x", "episode_after")}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -150,6 +153,11 @@ def validate(hp: dict[str, Any], env_entry) -> None:
     if version(hp) == "v2" and get("clock") != "time":
         raise UserError(f"hyperparameter 'clock={get('clock')}' is a v1 option; imitation v2 hands over at the "
                         "nearest phase and then runs in time: drop it or pass --set imitation=v1")
+    other = "v1" if version(hp) == "v2" else "v2"
+    for key in _ONLY[other]:
+        if key in hp and hp[key] != HYPERPARAMS[key][1]:
+            raise UserError(f"hyperparameter '{key}' is an imitation {other} option (this run uses "
+                            f"{version(hp)}); drop it or pass --set imitation={other}")
     if env_entry.family != "laikago":
         raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0, LaikagoHurdle-v0), "
                         f"not '{env_entry.id}'; pick one of those envs")

@@ -81,6 +81,9 @@ def _buffer_copy(tmp_path, task="hurdle"):
     ("future", "hyperparameter 'future' must be a non-empty list of steps >= 1, got [0, 5]"),
     ("kernel", "hyperparameter 'kernel_at_step' must be in (0, 1), got 1.0"),
     ("reset_x", "hyperparameter 'reset_x' must be in [0.0, 10.0] (the env's x range), got 12.0"),
+    ("v1_key", "hyperparameter 'k_pose' is an imitation v1 option (this run uses v2); drop it or pass "
+               "--set imitation=v1"),
+    ("v2_key", "hyperparameter 'future' is an imitation v2 option (this run uses v1)"),
     ("missing", "not found (need buffer.npz and buffer.json)"),
     ("other_task", "is for task 'hurdle' (LaikagoHurdle-v0), not LaikagoJumpUp-v0"),
     ("corrupt", "is corrupt (checksum differs"),
@@ -93,6 +96,10 @@ def test_bad_input_is_one_line_before_anything_is_written(tmp_path, capsys, case
         extra = ["--set", "w_imi=1.5"]
     elif case == "clock":
         extra = ["--set", "clock=phase"]
+    elif case == "v1_key":
+        extra = ["--set", "k_pose=2.0"]
+    elif case == "v2_key":
+        extra = ["--set", "imitation=v1", "--set", "future=[2]"]
     elif case in ("version", "v1_clock", "future", "kernel", "reset_x"):
         extra = ["--set", {"version": "imitation=v3", "v1_clock": "clock=space", "future": "future=[0,5]",
                            "kernel": "kernel_at_step=1.0", "reset_x": "reset_x=12"}[case]]
