@@ -4,7 +4,8 @@
 episodes of the run's final model (or ``--checkpoint``: its last checkpoint, for a run still
 training) in the evaluation wrapper rebuilt from the manifest (``training=False``: the env's task
 and episode end, no RSI, no early termination), from the env's noisy starts (``--noise`` rad on the
-joints, the env's default 0.02). Per episode: success, the steps spent imitating, the mean ``r_imi``
+joints, the env's default 0.02); ``--open-loop`` replays the stage's stored actions instead (the
+baseline a policy has to beat). Per episode: success, the steps spent imitating, the mean ``r_imi``
 and terms over those steps, and (v2 runs) the first imitated step at which the training wrapper's
 early-termination test would have fired (-1: never). An episode is cut at its first success after
 the reference's end (the env latches ``is_success``, so the rest cannot change it). Writes ``tracking.csv`` and ``summary.json``
@@ -50,7 +51,10 @@ def load(run_dir: Path, checkpoint: bool):
     return run
 
 
-def measure(run, height: float, x: float, episodes: int, noise: float, seed_base: int = 10_000) -> list[dict]:
+def measure(run, height: float, x: float, episodes: int, noise: float, seed_base: int = 10_000,
+            open_loop: bool = False) -> list[dict]:
+    """Per-episode rows (module docstring); ``open_loop``: the stage's stored actions instead of the
+    policy (zeros after their end), i.e. the reference replayed from the noisy starts (the baseline)."""
     from bench.registry import get_algo, get_env
 
     entry = get_env(run.manifest["env"])
@@ -62,8 +66,12 @@ def measure(run, height: float, x: float, episodes: int, noise: float, seed_base
             obs, _ = env.reset(seed=seed_base + i, options={"height": height, "x": x})
             terms: list[list[float]] = []
             failed_at, done, length, info = -1, False, 0, {}
+            stored = env.buffer.trajectory(env.ref.stage)["actions"] if open_loop else None
             while not done:
-                action, _ = run.model.predict(run.normalize(obs), deterministic=True)
+                if open_loop:
+                    action = stored[length] if length < len(stored) else np.zeros(12)
+                else:
+                    action, _ = run.model.predict(run.normalize(obs), deterministic=True)
                 obs, _, terminated, truncated, info = env.step(action)
                 length += 1
                 # the env latches success: once past the reference, the rest cannot change the result
@@ -103,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--x", type=float, default=0.0)
     ap.add_argument("--noise", type=float, default=0.02, help="reset noise on the joint angles (rad)")
     ap.add_argument("--episodes", type=int, default=40)
+    ap.add_argument("--open-loop", action="store_true", help="replay the stage's stored actions (the baseline)")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     try:
@@ -114,14 +123,15 @@ def main(argv: list[str] | None = None) -> int:
         if run.manifest.get("algo") != "cto-rl":
             raise UserError(f"'{a.run}' is a {run.manifest.get('algo')} run, not cto-rl; pass a cto-rl run folder")
         ensure_writable_dir(a.out)
-        rows = measure(run, a.height, a.x, a.episodes, a.noise)
+        rows = measure(run, a.height, a.x, a.episodes, a.noise, open_loop=a.open_loop)
     except UserError as exc:
         print(f"error: {exc}", file=__import__("sys").stderr)
         return 2
     atomic_write_csv(a.out / "tracking.csv", pd.DataFrame(rows))
     steps = int(run.model.num_timesteps)
     atomic_write_json(a.out / "summary.json", summary(rows, run=a.run.name, steps=steps, height=a.height, x=a.x,
-                                                      noise=a.noise, checkpoint=a.checkpoint))
+                                                      noise=a.noise, checkpoint=a.checkpoint,
+                                                      open_loop=a.open_loop))
     print(pd.Series(summary(rows, steps=steps)).to_string())
     return 0
 

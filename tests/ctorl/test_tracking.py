@@ -27,6 +27,12 @@ def test_tracking_summary_is_the_mean_over_imitated_steps(tmp_path, capsys):
     assert 0.0 <= s["r_imi_while_imitating"] <= 1.0
     assert s["success_rate"] == rows["is_success"].mean() and s["imitating_steps"] == rows["imitating_steps"].sum()
     assert s["tracking_failures"] == int((rows["tracking_failed_at"] >= 0).sum())
+    # the open-loop baseline: the noise-free start replays the reference exactly (r_imi 1, success)
+    assert tracking_main(["--run", str(run), "--episodes", "1", "--noise", "0", "--open-loop",
+                          "--out", str(tmp_path / "ol")]) == 0
+    ol = json.loads((tmp_path / "ol" / "summary.json").read_text())
+    assert ol["open_loop"] and ol["success_rate"] == 1.0 and ol["tracking_failures"] == 0
+    assert ol["r_imi_while_imitating"] == pytest.approx(1.0, abs=1e-12) and ol["imitating_steps"] == 53
     # a run that is still training: one error line without --checkpoint, and no checkpoint yet
     capsys.readouterr()
     m = json.loads((run / "manifest.json").read_text())
