@@ -119,7 +119,13 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"--episodes must be >= 1, got {a.episodes}")
         if not (a.run / "manifest.json").is_file():
             raise UserError(f"'{a.run}' is not a run folder (no manifest.json); pass <out>/<env>/cto-rl/seed<k>")
-        run = load(a.run, a.checkpoint)
+        if a.open_loop:  # no policy: only the manifest's wrapper settings are used
+            from bench.evaluate import LoadedRun
+            from bench.io import read_json
+
+            run = LoadedRun(a.run, read_json(a.run / "manifest.json"), None)
+        else:
+            run = load(a.run, a.checkpoint)
         if run.manifest.get("algo") != "cto-rl":
             raise UserError(f"'{a.run}' is a {run.manifest.get('algo')} run, not cto-rl; pass a cto-rl run folder")
         ensure_writable_dir(a.out)
@@ -128,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=__import__("sys").stderr)
         return 2
     atomic_write_csv(a.out / "tracking.csv", pd.DataFrame(rows))
-    steps = int(run.model.num_timesteps)
+    steps = 0 if a.open_loop else int(run.model.num_timesteps)
     atomic_write_json(a.out / "summary.json", summary(rows, run=a.run.name, steps=steps, height=a.height, x=a.x,
                                                       noise=a.noise, checkpoint=a.checkpoint,
                                                       open_loop=a.open_loop))
