@@ -6,10 +6,12 @@ training) in the evaluation wrapper rebuilt from the manifest (``training=False`
 and episode end, no RSI, no early termination), from the env's noisy starts (``--noise`` rad on the
 joints, the env's default 0.02); ``--open-loop`` replays the stage's stored actions instead (the
 baseline a policy has to beat). Per episode: success, the steps spent imitating, the mean ``r_imi``
-and terms over those steps, and (v2 runs) the first imitated step at which the training wrapper's
-early-termination test would have fired (-1: never). An episode is cut at its first success after
-the reference's end (the env latches ``is_success``, so the rest cannot change it). Writes ``tracking.csv`` and ``summary.json``
-(success rate, mean ``r_imi`` while imitating over all imitated steps).
+and terms over those steps, ``tracking_failed_at`` (v2 runs: the clock at which the training
+wrapper's early-termination test would have fired; -1: never), the mean forward-velocity excess
+over the reference's (m/s) and the trunk's x offset from it (m) at the end, both up to that step
+(over all imitated steps if it never fires). An episode is cut at its first success after the
+reference's end (the env latches ``is_success``, so the rest cannot change it). Writes
+``tracking.csv`` and ``summary.json`` (success rate, mean ``r_imi`` over all imitated steps).
 
 Written by hand: the measurement is specific to this suite's wrapper; episodes use
 :class:`bench.evaluate.LoadedRun` (model + VecNormalize) like ``bench evaluate``.
@@ -51,6 +53,13 @@ def load(run_dir: Path, checkpoint: bool):
     return run
 
 
+def _offsets(env) -> tuple[float, float]:
+    """Robot minus reference at the clock: trunk forward velocity, block-relative trunk x."""
+    d, ref = env.unwrapped.data, env.ref
+    i = min(max(env.clock, 0), ref.last)
+    return float(d.qvel[0] - ref.vel[i, 0]), float(d.qpos[0] - env._near() - ref.pos[i, 0])
+
+
 def measure(run, height: float, x: float, episodes: int, noise: float, seed_base: int = 10_000,
             open_loop: bool = False) -> list[dict]:
     """Per-episode rows (module docstring); ``open_loop``: the stage's stored actions instead of the
@@ -65,7 +74,7 @@ def measure(run, height: float, x: float, episodes: int, noise: float, seed_base
         for i in range(episodes):
             obs, _ = env.reset(seed=seed_base + i, options={"height": height, "x": x})
             terms: list[list[float]] = []
-            failed_at, done, length, info = -1, False, 0, {}
+            failed_at, n_ok, done, length, info = -1, None, False, 0, {}
             stored = env.buffer.trajectory(env.ref.stage)["actions"] if open_loop else None
             while not done:
                 if open_loop:
@@ -77,14 +86,16 @@ def measure(run, height: float, x: float, episodes: int, noise: float, seed_base
                 # the env latches success: once past the reference, the rest cannot change the result
                 done = terminated or truncated or (info["is_success"] and info["ref_clock"] > info["ref_length"])
                 if info["imitating"]:
-                    terms.append([info["r_imi"], *(info[t] for t in TERM_NAMES)])
+                    terms.append([info["r_imi"], *(info[t] for t in TERM_NAMES), *_offsets(env)])
                     if failed_at < 0 and hasattr(env, "tracking_failed") and env.tracking_failed():
-                        failed_at = int(info["ref_clock"])
-            t = np.asarray(terms) if terms else np.full((1, 1 + len(TERM_NAMES)), np.nan)
+                        failed_at, n_ok = int(info["ref_clock"]), len(terms)
+            t = np.asarray(terms) if terms else np.full((1, 3 + len(TERM_NAMES)), np.nan)
+            ok = t[:n_ok]  # up to the step the early-termination test fires (all imitated steps if never)
             rows.append({"episode": i, "is_success": bool(info.get("is_success")), "length": length,
                          "imitating_steps": len(terms), "r_imi_sum": float(np.nansum(t[:, 0])),
                          "r_imi_mean": float(np.nanmean(t[:, 0])), **{f"{n}_mean": float(np.nanmean(t[:, j + 1]))
                                                                        for j, n in enumerate(TERM_NAMES)},
+                         "vx_minus_ref": float(np.nanmean(ok[:, -2])), "dx_end": float(ok[-1, -1]),
                          "tracking_failed_at": failed_at, "ref_length": int(info.get("ref_length", -1))})
     finally:
         env.close()

@@ -33,6 +33,8 @@ def test_tracking_summary_is_the_mean_over_imitated_steps(tmp_path, capsys):
     ol = json.loads((tmp_path / "ol" / "summary.json").read_text())
     assert ol["open_loop"] and ol["success_rate"] == 1.0 and ol["tracking_failures"] == 0
     assert ol["r_imi_while_imitating"] == pytest.approx(1.0, abs=1e-12) and ol["imitating_steps"] == 53
+    ol_rows = pd.read_csv(tmp_path / "ol" / "tracking.csv")
+    assert ol_rows.loc[0, "vx_minus_ref"] == 0.0 and ol_rows.loc[0, "dx_end"] == 0.0
     # a run that is still training: one error line without --checkpoint, and no checkpoint yet
     capsys.readouterr()
     m = json.loads((run / "manifest.json").read_text())
