@@ -159,7 +159,7 @@ def validate(hp: dict[str, Any], env_entry) -> None:
             raise UserError(f"hyperparameter '{key}' is an imitation {other} option (this run uses "
                             f"{version(hp)}); drop it or pass --set imitation={other}")
     if env_entry.family != "laikago":
-        raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0, LaikagoHurdle-v0), "
+        raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0/v1, LaikagoHurdle-v0/v1), "
                         f"not '{env_entry.id}'; pick one of those envs")
     load_for_env(hp, env_entry.id)
 

@@ -88,7 +88,7 @@ def _buffer_copy(tmp_path, task="hurdle"):
     ("other_task", "is for task 'hurdle' (LaikagoHurdle-v0), not LaikagoJumpUp-v0"),
     ("corrupt", "is corrupt (checksum differs"),
     ("no_height", "lacks 'height'"),
-    ("hopper", "runs only on LaikagoJumpUp-v0, LaikagoHurdle-v0, not on 'Hopper-v5'"),
+    ("hopper", "runs only on LaikagoJumpUp-v0, LaikagoHurdle-v0, LaikagoJumpUp-v1, LaikagoHurdle-v1, not on 'Hopper-v5'"),
 ])
 def test_bad_input_is_one_line_before_anything_is_written(tmp_path, capsys, case, msg):
     env, extra = "LaikagoJumpUp-v0", []

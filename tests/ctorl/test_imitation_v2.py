@@ -26,8 +26,9 @@ def _teleport(env, j, dx=0.0, joint=0.0):
     mujoco.mj_forward(base.model, base.data)
 
 
-def test_default_is_v2_and_kernels_equal_one_on_the_reference(make_wrapped):
-    env = make_wrapped(**NO_RSI, w_imi=0.4)
+@pytest.mark.parametrize("env_id", ["LaikagoJumpUp-v0", "LaikagoJumpUp-v1"])
+def test_default_is_v2_and_kernels_equal_one_on_the_reference(make_wrapped, env_id):
+    env = make_wrapped(env_id, **NO_RSI, w_imi=0.4)
     assert isinstance(env, ImitationV2) and env.observation_space.shape == (55 + 2 + 3 * 19,)
     k = 8  # 0.4 m stage, replayed open loop from its own noise-free start (block at x = 0)
     env.reset(seed=env.buffer.manifest["reset_seed"], options={"height": 0.4, "x": 0.0})
