@@ -51,7 +51,33 @@ def add_parser(subparsers) -> None:
                         "env.step and compare with the stored states and success, then exit (1 on mismatch)")
     p.add_argument("--measure", action="store_true",
                    help="measure bench cto's evaluation rate vs raw mujoco.rollout on the same model, then exit")
+    v2 = p.add_argument_group("CTO v2: robust references (issue 28; bench/cto/robust.py)")
+    v2.add_argument("--env-version", default="v0", help="Laikago env version, v0 | v1 (default v0)")
+    v2.add_argument("--gait", default="symmetric",
+                    help="symmetric (v0) | phase (+1 parameter: the left legs' delay, in knots)")
+    v2.add_argument("--perturbations", type=int, default=0, metavar="K",
+                    help="robust objective: mean over K perturbed starts (fresh each generation); writes a schema-2 buffer "
+                         "(default 0 = v0's nominal objective)")
+    v2.add_argument("--joint-noise", type=float, default=0.02, help="joint-angle perturbation U[+-rad] (default 0.02)")
+    v2.add_argument("--speed-noise", type=float, default=0.3,
+                    help="forward-velocity perturbation U[+-m/s] (default 0.3)")
+    v2.add_argument("--target", type=float, default=0.8,
+                    help="success rate that counts as a stage success: on the K starts for a candidate to be "
+                         "measured on the selection starts, and there for the early stop (default 0.8)")
+    v2.add_argument("--val-trials", type=int, default=32, help="fresh perturbed starts measured per stage (default 32)")
+    v2.add_argument("--select-trials", type=int, default=24,
+                    help="fixed perturbed starts that pick the stored solution per stage (default 24)")
+    v2.add_argument("--init", default=None, metavar="BUFFER",
+                    help="start stage k from this buffer's stage-k keyframes with --sigma-warm (e.g. the v0 buffer)")
+    v2.add_argument("--robustness", type=Path, default=None, metavar="BUFFER",
+                    help="perturbation table of a buffer (schema 1 or 2): per stage the success rate of its "
+                         "stored actions from --trials perturbed starts; writes <reports>/<task>_robustness.{csv,md,json}")
+    v2.add_argument("--trials", type=int, default=50, help="perturbed starts per stage for --robustness (default 50)")
     p.set_defaults(func=run)
+
+
+V2_DEFAULTS = {"env_version": "v0", "gait": "symmetric", "perturbations": 0, "joint_noise": 0.02,
+               "speed_noise": 0.3, "target": 0.8, "val_trials": 32, "select_trials": 24, "init": None}
 
 
 def _task(name: str) -> str:
@@ -67,13 +93,22 @@ def run(args) -> int:
     import json
 
     from bench.cto.optimize import CTOConfig
+    from bench.errors import UserError
     from bench.io import ensure_writable_dir, output_root
 
     cfg = CTOConfig(task=_task(args.task), stages=args.stages, max_height=args.max_height, x=args.x,
                     iterations=args.iterations, extra_iterations=args.extra_iterations, popsize=args.popsize,
                     sigma0=args.sigma0, sigma_warm=args.sigma_warm, horizon_steps=args.horizon_steps,
-                    knot_steps=args.knot_steps, seed=args.seed, workers=args.workers)
+                    knot_steps=args.knot_steps, seed=args.seed, workers=args.workers,
+                    **{k: getattr(args, k, d) for k, d in V2_DEFAULTS.items()})
     cfg.validate()
+    if getattr(args, "robustness", None):
+        from bench.cto.report_robust import write_robustness
+
+        if args.trials < 1:
+            raise UserError(f"--trials must be >= 1, got {args.trials}")
+        print(write_robustness(args.robustness, cfg, args.trials, args.reports).read_text())
+        return 0
     out = args.out or output_root() / "cto" / cfg.task
     if args.reports is not None:
         ensure_writable_dir(args.reports, "--reports")

@@ -25,6 +25,17 @@ with NaN after that.
   ``npz_sha256``, ``mujoco`` (the MuJoCo version that simulated it; buffers written before this key
   existed take it from the run's ``manifest.json`` beside them).
 
+Schema 2 (CTO v2, ``bench cto --perturbations K``) adds to ``buffer.npz``
+  ``perturb_joints`` (M, K, 12) rad and ``perturb_dv`` (M, K) m/s  the K perturbed starts of each
+  stage's robust objective (see :mod:`bench.cto.robust`); ``robust_objective`` (M,) its best mean;
+  ``robust_rate`` (M,) and ``val_rate`` (M,) the stored actions' success rate from those K starts
+  and from ``val_trials`` fresh ones;
+and to ``buffer.json`` a ``robustness`` block (noise sizes, how a start is perturbed, seeds) and
+per stage ``robust_objective``, ``success_rate_opt``, ``success_rate_val``, ``val_successes``,
+``val_trials``. Everything of schema 1 keeps its meaning (the stored trajectory is the one from the
+nominal, unperturbed start), so schema-1 readers of these keys work on both; schema-1 buffers load
+as before.
+
 The optimiser does not penalise a termination *after* success (success is latched, as in the
 env), so many stored trajectories clear the block and then fall; ``first_success_step`` marks
 where the useful part ends: imitate ``[0, first_success_step]`` (plus a few steps).
@@ -50,7 +61,9 @@ import numpy as np
 
 from bench.errors import UserError
 
-SCHEMA = 1
+SCHEMA = 2  # written when the robust arrays are given; otherwise schema 1, as v0 wrote it
+SCHEMAS = (1, 2)
+ROBUST_ARRAYS = ("perturb_joints", "perturb_dv", "robust_objective", "robust_rate", "val_rate")
 ARRAYS = ("qpos", "qvel", "obs", "actions", "rewards", "params", "height", "x", "objective", "returns",
           "length", "first_success_step", "is_success")
 
@@ -71,6 +84,10 @@ class Buffer:
 
     def __len__(self) -> int:
         return len(self.manifest["stages"])
+
+    @property
+    def schema(self) -> int:
+        return int(self.manifest["schema"])
 
     @property
     def heights(self) -> np.ndarray:
@@ -142,14 +159,16 @@ def save_buffer(path_npz: Path, manifest: dict, arrays: dict) -> None:
     missing = [k for k in ARRAYS if k not in arrays]
     if missing:
         raise ValueError(f"buffer arrays missing: {missing}")
+    names = _names(2 if all(k in arrays for k in ROBUST_ARRAYS) else 1)
     import mujoco
 
     bio = io.BytesIO()
-    np.savez_compressed(bio, **{k: np.asarray(arrays[k]) for k in ARRAYS})
+    np.savez_compressed(bio, **{k: np.asarray(arrays[k]) for k in names})
     data = bio.getvalue()
     with atomic_path(path_npz) as tmp:
         tmp.write_bytes(data)
-    atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": SCHEMA, "kind": "cto-buffer",
+    atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": 1 if names == ARRAYS else 2,
+                                                      "kind": "cto-buffer",
                                                       "npz_sha256": _sha256(data),
                                                       "mujoco": mujoco.__version__})
 
@@ -172,8 +191,9 @@ def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
         man = json.loads(js.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise UserError(f"CTO buffer manifest {js} is not valid JSON ({exc}); rewrite it with `bench cto`") from None
-    if not isinstance(man, dict) or man.get("kind") != "cto-buffer" or man.get("schema") != SCHEMA:
-        raise UserError(f"{js} is not a CTO buffer manifest of schema {SCHEMA}; rewrite it with `bench cto`")
+    if not isinstance(man, dict) or man.get("kind") != "cto-buffer" or man.get("schema") not in SCHEMAS:
+        raise UserError(f"{js} is not a CTO buffer manifest of schema {' or '.join(map(str, SCHEMAS))}; "
+                        f"rewrite it with `bench cto`")
     if task is not None and man.get("task") != task:
         raise UserError(f"CTO buffer {npz} is for task '{man.get('task')}', not '{task}'; "
                         f"pass the buffer of the {task} run (results/cto/{task}/...)")
@@ -183,11 +203,15 @@ def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
                         f"restore it from git or rerun `bench cto`")
     try:
         with np.load(io.BytesIO(data)) as z:
-            arrays = {k: z[k] for k in ARRAYS}
+            arrays = {k: z[k] for k in _names(man["schema"])}
     except (KeyError, ValueError, OSError, zipfile.BadZipFile) as exc:
         raise UserError(f"CTO buffer {npz} cannot be read ({type(exc).__name__}: {exc}); rerun `bench cto`") from None
     _validate(arrays, man, npz)
     return Buffer(man, arrays, recorded_mujoco=man.get("mujoco") or _run_mujoco(npz.parent))
+
+
+def _names(schema: int) -> tuple:
+    return ARRAYS + (ROBUST_ARRAYS if schema == 2 else ())
 
 
 def _run_mujoco(folder: Path) -> str | None:
@@ -214,6 +238,14 @@ def _validate(a: dict, man: dict, npz: Path) -> None:
     for k in ("height", "x", "objective", "returns", "length", "first_success_step", "is_success"):
         if a[k].shape != (M,):
             bad(f"{k} has shape {a[k].shape}, expected ({M},)")
+    if "perturb_dv" in a:
+        K = a["perturb_dv"].shape[1] if a["perturb_dv"].ndim == 2 else -1
+        for k, s in {"perturb_joints": (M, K, 12), "perturb_dv": (M, K), "robust_objective": (M,),
+                     "robust_rate": (M,), "val_rate": (M,)}.items():
+            if a[k].shape != s:
+                bad(f"{k} has shape {a[k].shape}, expected {s}")
+        if not isinstance(man.get("robustness"), dict):
+            bad("schema 2 manifest lacks its 'robustness' block")
     for k in range(M):
         L = int(a["length"][k])
         if not (1 <= L <= T):

@@ -48,6 +48,7 @@ from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
 from bench.errors import UserError
 
 ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
+ENV_VERSIONS = ("v0", "v1")
 TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
 RESET_SEED = 0
 ENV_KWARGS = {"reset_noise_scale": 0.0}
@@ -68,10 +69,28 @@ class CTOConfig:
     knot_steps: int = 5
     seed: int = 0
     workers: int = 2
+    # CTO v2 (issue 28): robust objective over K perturbed starts (0 = the v0 nominal objective)
+    env_version: str = "v0"
+    gait: str = "symmetric"
+    perturbations: int = 0
+    joint_noise: float = 0.02
+    speed_noise: float = 0.3
+    target: float = 0.8
+    val_trials: int = 32
+    select_trials: int = 24
+    init: str | None = None  # a buffer whose stage-k keyframes start stage k (sigma_warm), e.g. v0's
 
     @property
     def par(self) -> Parametrisation:
-        return Parametrisation(self.horizon_steps, self.knot_steps)
+        return Parametrisation(self.horizon_steps, self.knot_steps, self.gait)
+
+    @property
+    def env_id(self) -> str:
+        return env_id(self.task, self.env_version)
+
+    @property
+    def robust(self) -> bool:
+        return self.perturbations > 0
 
     def heights(self) -> list[float]:
         if self.stages == 1:
@@ -79,8 +98,22 @@ class CTOConfig:
         return [round(float(h), 6) for h in np.linspace(0.0, self.max_height, self.stages)]
 
     def validate(self) -> None:
+        from bench.cto.trajectory import GAITS
+
         if self.task not in ENV_IDS:
             raise UserError(f"--task must be one of {sorted(ENV_IDS)}, got '{self.task}'")
+        if self.env_version not in ENV_VERSIONS:
+            raise UserError(f"--env-version must be one of {', '.join(ENV_VERSIONS)}, got '{self.env_version}'")
+        if self.gait not in GAITS:
+            raise UserError(f"--gait must be one of {', '.join(GAITS)}, got '{self.gait}'")
+        if self.perturbations < 0 or self.val_trials < 1 or self.select_trials < 1:
+            raise UserError(f"--perturbations must be >= 0, --val-trials and --select-trials >= 1, got "
+                            f"{self.perturbations}, {self.val_trials} and {self.select_trials}")
+        for name in ("joint_noise", "speed_noise"):
+            if not (0 <= getattr(self, name) < float("inf")):
+                raise UserError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {getattr(self, name)}")
+        if not (0 < self.target <= 1):
+            raise UserError(f"--target must be in (0, 1] (a success rate), got {self.target}")
         if self.stages < 1:
             raise UserError(f"--stages must be >= 1, got {self.stages}")
         lo, hi = TASK_HEIGHT_RANGE
@@ -102,9 +135,15 @@ class CTOConfig:
                 raise UserError(f"--{name.replace('_', '-')} must be a finite number > 0, got {v}")
 
     def settings(self) -> dict:
-        """What must match for a resume (workers may differ: results do not depend on it)."""
+        """What must match for a resume (workers may differ: results do not depend on it).
+        The v2 fields appear only when they differ from v0's behaviour, so v0 run folders resume."""
         d = asdict(self)
         d.pop("workers")
+        v0 = CTOConfig()
+        for k in ("env_version", "gait", "perturbations", "joint_noise", "speed_noise", "target", "val_trials",
+                  "select_trials", "init"):
+            if not self.robust and d[k] == getattr(v0, k):
+                d.pop(k)
         return d
 
 
@@ -127,21 +166,26 @@ class StageResult:
         return d
 
 
-def make_env(task: str, **extra):
+def env_id(task: str, version: str = "v0") -> str:
+    return ENV_IDS[task][:-2] + version
+
+
+def make_env(task: str, env_version: str = "v0", **extra):
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the ids)
 
-    return gym.make(ENV_IDS[task], **ENV_KWARGS, **extra)
+    return gym.make(env_id(task, env_version), **ENV_KWARGS, **extra)
 
 
 class Evaluator:
     """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
 
-    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int):
+    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int,
+                 env_version: str = "v0"):
         from envs.laikago import OpenLoopRollout
 
-        self.env = make_env(task)
+        self.env = make_env(task, env_version)
         self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
         self.task = self.env.unwrapped.current_task
         self.par = par
@@ -198,24 +242,34 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
                                                           st["next_it"], st["wall_s"])
         log(f"{label}stage {stage}: resumed mid-stage at iteration {start} ({evals} evaluations done)")
     max_iters = cfg.iterations if max_evaluations is None else int(np.ceil(max_evaluations / cfg.popsize))
+    select = getattr(ev, "select", None)  # robust: the stored solution is picked on fixed starts
     for it in range(start, max_iters):
+        if hasattr(ev, "set_generation"):
+            ev.set_generation(it)
         xs = np.array([opt.ask() for _ in range(opt.population_size)])
         f, res = ev(xs)
         evals += len(xs)
         opt.tell(list(zip(xs, f)))
         i = int(np.argmin(f))
-        if f[i] < best_f:
-            best_f, best_x, best_s = float(f[i]), xs[i].copy(), bool(res.is_success[i])
+        score, sel = (float(f[i]), None) if select is None else select(xs[i], float(f[i]), res, i)
+        if score < best_f:
+            best_f, best_x = score, xs[i].copy()
+            best_s = bool(res.is_success[i]) if select is None else (sel is not None and sel >= cfg.target - 1e-12)
         n_succ = int(res.is_success.sum())
-        if n_succ and first_succ is None:
+        rate = getattr(res, "success_rate", None)  # robust evaluations: success rate over the K starts
+        if (best_s if select is not None else n_succ) and first_succ is None:
             first_succ = it
         history.append({"stage": stage, "height": ev.task.height, "iteration": it,
                         "evaluations": evals_before + evals, "gen_best": float(f[i]),
                         "gen_median": float(np.median(f)), "best_so_far": best_f,
-                        "best_success": best_s, "gen_successes": n_succ, "sigma": float(opt._sigma)})
+                        "best_success": best_s, "gen_successes": n_succ, "sigma": float(opt._sigma),
+                        **({} if rate is None else {"gen_best_rate": float(rate[i]),
+                                                    "gen_max_rate": float(rate.max()),
+                                                    "gen_best_select_rate": sel})})
         if it % 10 == 0 or it == max_iters - 1:
             log(f"{label}stage {stage} h {ev.task.height:.2f} it {it:4d} evals {evals_before + evals:6d} "
-                f"best {best_f:8.2f} succ {int(best_s)} gen-succ {n_succ:2d}/{len(xs)} sigma {opt._sigma:.3f} "
+                f"best {best_f:8.2f} succ {int(best_s)} gen-succ {n_succ:2d}/{len(xs)} "
+                f"{'' if rate is None else 'max-rate %.2f sel %s ' % (rate.max(), sel)}sigma {opt._sigma:.3f} "
                 f"t {time.time() - t0:5.0f}s")
         if early_stop and first_succ is not None and it - first_succ >= cfg.extra_iterations:
             break
@@ -229,6 +283,17 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
                 tmp.write_bytes(blob)
     return StageResult(stage, float(ev.task.height), best_x, best_f, best_s, first_succ, it + 1, evals,
                        round(wall_before + time.time() - t0, 2), float(opt._sigma), history)
+
+
+def make_evaluator(cfg: CTOConfig, k: int, h: float) -> Evaluator:
+    """Stage k's evaluator: nominal (v0) or robust over the stage's K perturbed starts (v2)."""
+    if not cfg.robust:
+        return Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, env_version=cfg.env_version)
+    from bench.cto.robust import RobustEvaluator, stage_perturbations
+
+    return RobustEvaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers,
+                           lambda g: stage_perturbations(cfg, k, "opt", g), cfg.target,
+                           env_version=cfg.env_version, select=stage_perturbations(cfg, k, "select"))
 
 
 # ------------------------------------------------------------------ checkpoints
@@ -288,13 +353,16 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
     mean = np.zeros(cfg.par.dim)
     sigma = cfg.sigma0
     evals = 0
+    inits = initial_means(cfg) if cfg.init else None
     for k, h in enumerate(cfg.heights()):
+        if inits is not None:
+            mean, sigma = inits[k], cfg.sigma_warm
         r = load_stage(out, k)
         if r is not None:
             log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "
                 f"success {r.is_success})")
         else:
-            ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+            ev = make_evaluator(cfg, k, h)
             try:
                 r = run_stage(ev, mean, sigma, cfg, k, cfg.seed + k, log=log, evals_before=evals,
                               partial=_partial_path(out, k))
@@ -310,6 +378,28 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
     return results
 
 
+def initial_means(cfg: CTOConfig) -> list[np.ndarray]:
+    """Stage k's start from the ``cfg.init`` buffer's stage at the same height: its keyframes cut or
+    padded (last knot repeated) to this horizon, phase 0 (symmetric) appended for ``gait="phase"``."""
+    from bench.cto.buffer import load_buffer
+    from bench.cto.trajectory import CHANNELS
+
+    buf = load_buffer(cfg.init, task=cfg.task)
+    par0 = buf.manifest["parametrisation"]
+    out = []
+    for h in cfg.heights():
+        k = int(np.argmin(np.abs(buf.heights - h)))
+        if abs(buf.heights[k] - h) > 1e-9 or par0["knot_steps"] != cfg.knot_steps:
+            raise UserError(f"--init {cfg.init} has no stage at height {h:g} m with knot spacing "
+                            f"{cfg.knot_steps}; pass a buffer with the same --stages/--max-height/--knot-steps")
+        kn = buf.arrays["params"][k][: par0["n_knots"] * CHANNELS].reshape(-1, CHANNELS)
+        n = cfg.par.n_knots
+        kn = np.concatenate([kn, np.repeat(kn[-1:], max(0, n - len(kn)), 0)])[:n]
+        p = kn.ravel()
+        out.append(np.append(p, 0.0) if cfg.gait == "phase" else p)
+    return out
+
+
 def run_vanilla(cfg: CTOConfig, out: Path, total_evaluations: int,
                 log: Callable[[str], None] = print) -> StageResult:
     """Vanilla CMA-ES on the hardest height only, from standing, for ``total_evaluations``."""
@@ -321,7 +411,7 @@ def run_vanilla(cfg: CTOConfig, out: Path, total_evaluations: int,
         log(f"vanilla: resumed from checkpoint (best {r.best_objective:.2f}, success {r.is_success})")
         return r
     h = cfg.heights()[-1]
-    ev = Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers)
+    ev = make_evaluator(cfg, 0, h)
     try:
         r = run_stage(ev, np.zeros(cfg.par.dim), cfg.sigma0, cfg, 0, cfg.seed + 1000,
                       max_evaluations=total_evaluations, early_stop=False, log=log, label="vanilla ",

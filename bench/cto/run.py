@@ -16,8 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-from bench.cto.optimize import (ENV_IDS, ENV_KWARGS, RESET_SEED, CTOConfig, Evaluator, StageResult,
-                                make_env, run_curriculum, run_vanilla)
+from bench.cto.optimize import (ENV_KWARGS, RESET_SEED, CTOConfig, Evaluator, StageResult, make_env,
+                                run_curriculum, run_vanilla)
 from bench.cto.trajectory import SUCCESS_BONUS, TERMINATION_PENALTY, knots_to_actions
 
 OBJECTIVE_TEXT = (f"minimise -(return + {SUCCESS_BONUS:g} * success - {TERMINATION_PENALTY:g} * "
@@ -41,10 +41,10 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
          "objective": np.zeros(M), "returns": np.zeros(M), "length": np.zeros(M, np.int64),
          "first_success_step": np.full(M, -1, np.int64), "is_success": np.zeros(M, bool)}
     stages = []
-    env = make_env(cfg.task)
+    env = make_env(cfg.task, cfg.env_version)
     base = env.unwrapped
     for k, r in enumerate(results):
-        ev = Evaluator(cfg.task, r.height, cfg.x, par, 1)
+        ev = Evaluator(cfg.task, r.height, cfg.x, par, 1, env_version=cfg.env_version)
         try:
             f, res = ev(r.best_params[None])
         finally:
@@ -84,11 +84,21 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
                        "min_up_z_until_success": float(np.min(upz[: fs + 1])) if fs >= 0 else None,
                        "terminated": bool(res.terminated[0].any())})
     env.close()
-    man = {"task": cfg.task, "env_id": ENV_IDS[cfg.task], "env_kwargs": dict(ENV_KWARGS),
+    man = {"task": cfg.task, "env_id": cfg.env_id, "env_kwargs": dict(ENV_KWARGS),
            "reset_seed": RESET_SEED, "dt": 0.03, "stages": stages, "parametrisation": par.to_dict(),
            "objective": OBJECTIVE_TEXT}
+    if cfg.robust:
+        from bench.cto.robust import add_robustness
+
+        man["objective"] = ROBUST_OBJECTIVE_TEXT
+        add_robustness(cfg, results, man, A)
     save_buffer(path_npz, man, A)
     return man
+
+
+ROBUST_OBJECTIVE_TEXT = ("minimise the mean over the stage's K perturbed starts of -(return + "
+                         f"{SUCCESS_BONUS:g} * success - {TERMINATION_PENALTY:g} * terminated); return = sum "
+                         "of the env's task reward; the stored actions are the best mean's, from the nominal start")
 
 
 def history_frame(results: list[StageResult]):
@@ -106,9 +116,9 @@ def write_run(cfg: CTOConfig, out: Path, mode: str, results: list[StageResult], 
     atomic_write_csv(out / "history.csv", history_frame(results))
     evals = int(sum(r.evaluations for r in results))
     solved = [s["height"] for s in man_buf["stages"] if s["is_success"]]
-    manifest = {"schema": 1, "kind": f"cto-{mode}", "task": cfg.task, "env_id": ENV_IDS[cfg.task],
+    manifest = {"schema": 1, "kind": f"cto-{mode}", "task": cfg.task, "env_id": cfg.env_id,
                 "mode": mode, "settings": {**cfg.settings(), "workers": cfg.workers},
-                "heights": [r.height for r in results], "seed": cfg.seed, "objective": OBJECTIVE_TEXT,
+                "heights": [r.height for r in results], "seed": cfg.seed, "objective": man_buf["objective"],
                 "parametrisation": cfg.par.to_dict(), "evaluations": evals,
                 "stages": [r.summary() for r in results],
                 "stages_solved": len(solved), "highest_height_solved": max(solved) if solved else None,

@@ -26,6 +26,13 @@ pose and the all-zero parameter vector is "stand still".
   every target inside the convex hull of its two knots (no spline overshoot
   beyond the joint range) and the PD actuators (kp 220, force and speed
   limited) smooth the remaining corners.
+* **Gait (CTO v2, ``gait="phase"``).** One extra parameter, the last of the vector: the left
+  legs play the right legs' keyframe curves *delayed* by ``phase * knot_steps`` control steps
+  (linear interpolation between steps, clamped to the first / last knot at the ends). 0 is the
+  symmetric bound above; 1 delays the left legs by one knot (0.15 s); a trot or gallop needs a
+  nonzero offset. Issue 28: the trained policies run an asymmetric gait and the v0 references
+  cannot; an offset costs one dimension, separate left/right knots would double the dimension
+  (200), too many for CMA-ES on 2 cores.
 * **Block.** Fixed during optimisation at ``x = 0`` (near face at world
   x = 0.5 m, 0.3 m ahead of the front feet, 0.22 m ahead of the nose); only the
   height changes along the curriculum.
@@ -46,6 +53,9 @@ exactly as RL sees it, from :func:`envs.laikago.step_terms`).
   worth ~80-100; a fast dive against the block or a run that stops just short
   scores nearly as much, and the bonus separates the two by a margin of the
   same size as the whole return.
+* **CTO v2** (``penalise_any_termination=True``): the penalty applies to every
+  termination, also after success, so a reference lands and stays up (v0 references often fall
+  after clearing the block, which a policy would then be asked to imitate).
 * The **termination penalty** (30, only when termination comes before
   success) removes the incentive to end an episode early to stop paying the
   orientation and control costs, and ranks "fell" below "stood still".
@@ -64,10 +74,14 @@ SUCCESS_BONUS = 100.0
 TERMINATION_PENALTY = 30.0
 
 
+GAITS = ("symmetric", "phase")
+
+
 @dataclass(frozen=True)
 class Parametrisation:
     horizon_steps: int = 120  # 3.6 s at 0.03 s per control step
     knot_steps: int = 5  # control steps between keyframes (0.15 s)
+    gait: str = "symmetric"  # or "phase": + 1 parameter, the left legs' delay in knots
 
     @property
     def n_knots(self) -> int:
@@ -75,11 +89,28 @@ class Parametrisation:
 
     @property
     def dim(self) -> int:
-        return self.n_knots * CHANNELS
+        return self.n_knots * CHANNELS + (self.gait == "phase")
 
     def to_dict(self) -> dict:
-        return {**asdict(self), "n_knots": self.n_knots, "dim": self.dim, "channels": CHANNELS,
-                "interpolation": "linear", "symmetry": "left = right, abduction 0"}
+        d = {**asdict(self), "n_knots": self.n_knots, "dim": self.dim, "channels": CHANNELS,
+             "interpolation": "linear", "symmetry": "left = right, abduction 0"}
+        if self.gait == "symmetric":
+            d.pop("gait")  # as v0 manifests wrote it
+        else:
+            d["symmetry"] = ("left legs = right legs delayed by params[-1] * knot_steps control steps, "
+                             "abduction 0")
+        return d
+
+
+def _interp(kn: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """kn (..., K, C) knots, t (..., T) positions in knot units -> (..., T, C), linear, clamped."""
+    K = kn.shape[-2]
+    t = np.clip(t, 0.0, K - 1)
+    i0 = np.clip(np.floor(t).astype(int), 0, K - 1)
+    i1 = np.clip(i0 + 1, 0, K - 1)
+    w = (t - np.floor(t))[..., None]
+    take = lambda i: np.take_along_axis(kn, i[..., None], axis=-2)  # noqa: E731
+    return take(i0) * (1 - w) + take(i1) * w
 
 
 def knots_to_actions(params: np.ndarray, par: Parametrisation) -> np.ndarray:
@@ -88,21 +119,30 @@ def knots_to_actions(params: np.ndarray, par: Parametrisation) -> np.ndarray:
     if p.shape[-1] != par.dim:
         raise ValueError(f"expected {par.dim} parameters, got {p.shape[-1]}")
     K = par.n_knots
-    kn = p.reshape(p.shape[:-1] + (K, CHANNELS))
+    batch = p.shape[:-1]
+    kn = p[..., : K * CHANNELS].reshape(batch + (K, CHANNELS))
     t = np.arange(par.horizon_steps) / par.knot_steps
-    i0 = np.clip(np.floor(t).astype(int), 0, K - 1)
-    i1 = np.clip(i0 + 1, 0, K - 1)
-    w = (t - np.floor(t))[:, None]
-    ch = kn[..., i0, :] * (1 - w) + kn[..., i1, :] * w  # (..., T, 4)
-    a = np.zeros(p.shape[:-1] + (par.horizon_steps, 12))
+    if par.gait == "symmetric":
+        i0 = np.clip(np.floor(t).astype(int), 0, K - 1)
+        i1 = np.clip(i0 + 1, 0, K - 1)
+        w = (t - np.floor(t))[:, None]
+        right = left = kn[..., i0, :] * (1 - w) + kn[..., i1, :] * w  # (..., T, 4)
+    else:
+        tt = np.broadcast_to(t, batch + t.shape)
+        right = _interp(kn, tt)
+        left = _interp(kn, tt - p[..., -1:])
+    a = np.zeros(batch + (par.horizon_steps, 12))
     for leg in range(4):  # FR, FL, RR, RL
         front = leg < 2
+        ch = right if leg % 2 == 0 else left
         a[..., 3 * leg + 1] = ch[..., 0 if front else 2]
         a[..., 3 * leg + 2] = ch[..., 1 if front else 3]
     return np.clip(a, -1.0, 1.0)
 
 
-def objective(res) -> np.ndarray:
+def objective(res, penalise_any_termination: bool = False) -> np.ndarray:
     """CMA-ES objective (minimised) of a :class:`envs.laikago.RolloutResult`."""
-    term_first = res.terminated.any(1) & ~res.is_success
-    return -(res.returns + SUCCESS_BONUS * res.is_success - TERMINATION_PENALTY * term_first)
+    term = res.terminated.any(1)
+    if not penalise_any_termination:
+        term = term & ~res.is_success
+    return -(res.returns + SUCCESS_BONUS * res.is_success - TERMINATION_PENALTY * term)

@@ -35,3 +35,15 @@ def test_objective_formula():
                           terminated=np.array([[False, True], [False, True], [False, False]]))
     # success: -(10 + 100); terminated before success: -(10 - 30); success then terminated: not penalised
     assert np.allclose(objective(res), [-110.0, 20.0, -110.0])
+
+
+def test_phase_gait_delays_the_left_legs():
+    par, sym = Parametrisation(20, 5, "phase"), Parametrisation(20, 5)
+    assert par.dim == sym.dim + 1 and par.to_dict()["gait"] == "phase" and "gait" not in sym.to_dict()
+    p = np.append(0.3 * np.random.default_rng(0).standard_normal(sym.dim), 0.0)
+    assert np.array_equal(knots_to_actions(p, par), knots_to_actions(p[:-1], sym))  # phase 0 = symmetric
+    p[-1] = 1.0  # one knot = 5 control steps
+    a = knots_to_actions(p, par)
+    for right, left in ((1, 4), (2, 5), (7, 10), (8, 11)):  # FR/FL and RR/RL hip, knee
+        assert np.array_equal(a[5:, left], a[:-5, right]) and np.all(a[:5, left] == a[0, right])
+    assert not np.array_equal(a[:, 1], a[:, 4])
