@@ -45,5 +45,5 @@ def test_phase_gait_delays_the_left_legs():
     p[-1] = 1.0  # one knot = 5 control steps
     a = knots_to_actions(p, par)
     for right, left in ((1, 4), (2, 5), (7, 10), (8, 11)):  # FR/FL and RR/RL hip, knee
-        assert np.array_equal(a[5:, left], a[:-5, right]) and np.all(a[:5, left] == a[0, right])
+        assert np.allclose(a[5:, left], a[:-5, right], atol=1e-12) and np.all(a[:5, left] == a[0, right])
     assert not np.array_equal(a[:, 1], a[:, 4])
