@@ -36,6 +36,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--workers", type=int, default=2, help="mujoco.rollout threads (results do not depend on it)")
     p.add_argument("--quiet", action="store_true", help="no progress lines (one per stage and every few generations)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env-version", default="v0", choices=("v0", "v1"),
+                   help="env version: v0 (seed 000's, the committed buffers) or v1 (5 ms physics); default v0")
     p.add_argument("--out", type=Path, default=None, help="run folder (default $BENCH_HOME/cto/<task>, or runs/cto/<task>)")
     p.add_argument("--reports", type=Path, default=None,
                    help="also write the table/curves/strip to this folder (e.g. reports/cto)")
@@ -52,7 +54,6 @@ def add_parser(subparsers) -> None:
     p.add_argument("--measure", action="store_true",
                    help="measure bench cto's evaluation rate vs raw mujoco.rollout on the same model, then exit")
     v2 = p.add_argument_group("CTO v2: robust references (issue 28; bench/cto/robust.py)")
-    v2.add_argument("--env-version", default="v0", help="Laikago env version, v0 | v1 (default v0)")
     v2.add_argument("--gait", default="symmetric",
                     help="symmetric (v0) | phase (+1 parameter: the left legs' delay, in knots)")
     v2.add_argument("--perturbations", type=int, default=0, metavar="K",

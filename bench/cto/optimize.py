@@ -48,7 +48,7 @@ from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
 from bench.errors import UserError
 
 ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
-ENV_VERSIONS = ("v0", "v1")
+ENV_VERSIONS = ("v0", "v1")  # envs/__init__.py: v1 = 5 ms physics (its own buffers)
 TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
 RESET_SEED = 0
 ENV_KWARGS = {"reset_noise_scale": 0.0}
@@ -86,7 +86,7 @@ class CTOConfig:
 
     @property
     def env_id(self) -> str:
-        return env_id(self.task, self.env_version)
+        return env_id_for(self.task, self.env_version)
 
     @property
     def robust(self) -> bool:
@@ -166,26 +166,27 @@ class StageResult:
         return d
 
 
-def env_id(task: str, version: str = "v0") -> str:
-    return ENV_IDS[task][:-2] + version
+def env_id_for(task: str, version: str = "v0") -> str:
+    """The Gymnasium id of ``task`` at env ``version`` (``LaikagoHurdle-v1``)."""
+    return ENV_IDS[task][: -len("v0")] + version
 
 
-def make_env(task: str, env_version: str = "v0", **extra):
+def make_env(task: str, version: str = "v0", **extra):
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the ids)
 
-    return gym.make(env_id(task, env_version), **ENV_KWARGS, **extra)
+    return gym.make(env_id_for(task, version), **ENV_KWARGS, **extra)
 
 
 class Evaluator:
     """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
 
     def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int,
-                 env_version: str = "v0"):
+                 version: str = "v0"):
         from envs.laikago import OpenLoopRollout
 
-        self.env = make_env(task, env_version)
+        self.env = make_env(task, version)
         self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
         self.task = self.env.unwrapped.current_task
         self.par = par
@@ -288,12 +289,12 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
 def make_evaluator(cfg: CTOConfig, k: int, h: float) -> Evaluator:
     """Stage k's evaluator: nominal (v0) or robust over the stage's K perturbed starts (v2)."""
     if not cfg.robust:
-        return Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, env_version=cfg.env_version)
+        return Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
     from bench.cto.robust import RobustEvaluator, stage_perturbations
 
     return RobustEvaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers,
                            lambda g: stage_perturbations(cfg, k, "opt", g), cfg.target,
-                           env_version=cfg.env_version, select=stage_perturbations(cfg, k, "select"))
+                           version=cfg.env_version, select=stage_perturbations(cfg, k, "select"))
 
 
 # ------------------------------------------------------------------ checkpoints

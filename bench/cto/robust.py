@@ -127,9 +127,9 @@ class RobustEvaluator(Evaluator):
     candidate with the highest such rate (ties: lower objective).
     """
 
-    def __init__(self, task, height, x, par, workers, pert, target: float, env_version="v0",
+    def __init__(self, task, height, x, par, workers, pert, target: float, version="v0",
                  select: Perturbations | None = None):
-        super().__init__(task, height, x, par, workers, env_version=env_version)
+        super().__init__(task, height, x, par, workers, version)
         self.opts = {"height": float(height), "x": float(x)}
         self.pert_fn = pert if callable(pert) else (lambda _g: pert)
         self.target = float(target)

@@ -44,7 +44,7 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
     env = make_env(cfg.task, cfg.env_version)
     base = env.unwrapped
     for k, r in enumerate(results):
-        ev = Evaluator(cfg.task, r.height, cfg.x, par, 1, env_version=cfg.env_version)
+        ev = Evaluator(cfg.task, r.height, cfg.x, par, 1, cfg.env_version)
         try:
             f, res = ev(r.best_params[None])
         finally:
