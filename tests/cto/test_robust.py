@@ -171,3 +171,24 @@ def test_robustness_bad_input(tmp_path, capsys):
     assert main(["cto", "--task", "hurdle", "--perturbations", "2", "--target", "1.5", "--out", str(tmp_path / "o")]) == 2
     assert "--target must be in (0, 1]" in capsys.readouterr().err
     assert not (tmp_path / "r").exists() and not (tmp_path / "o").exists()
+
+
+TABLES = sorted((ROOT / "reports" / "cto-v2").rglob("*_robustness.json"))
+
+
+@pytest.mark.parametrize("meta_path", TABLES, ids=[p.relative_to(ROOT).as_posix() for p in TABLES])
+def test_committed_perturbation_table_reproduces(meta_path):
+    """One stage of each committed perturbation table, recomputed with its trials and seed: the same count
+    (the first stage with a rate strictly between 0 and 1, where a wrong draw or start would show)."""
+    import pandas as pd
+
+    meta = json.loads(meta_path.read_text())
+    df = pd.read_csv(meta_path.with_suffix(".csv"))
+    assert len(df) == meta["stages"] == 9 and (df.trials == meta["trials"]).all()
+    mixed = df[(df.successes > 0) & (df.successes < df.trials)]
+    k = int(mixed.stage.iloc[0]) if len(mixed) else 0
+    buf = load_buffer(ROOT / meta["buffer"], task=meta["task"])
+    got = robustness_table(buf, trials=meta["trials"], seed=meta["seed"], joint_noise=meta["joint_noise_rad"],
+                           speed_noise=meta["speed_noise_m_s"], stages=[k])
+    assert got.successes.iloc[0] == df.successes.iloc[k], (meta_path.name, k)
+    assert int(df.meets_target.sum()) == meta["stages_at_target"]
