@@ -381,7 +381,8 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
 
 def initial_means(cfg: CTOConfig) -> list[np.ndarray]:
     """Stage k's start from the ``cfg.init`` buffer's stage at the same height: its keyframes cut or
-    padded (last knot repeated) to this horizon, phase 0 (symmetric) appended for ``gait="phase"``."""
+    padded (last knot repeated) to this horizon; for ``gait="phase"`` the init buffer's phase (0, i.e.
+    symmetric, from a symmetric buffer)."""
     from bench.cto.buffer import load_buffer
     from bench.cto.trajectory import CHANNELS
 
@@ -396,8 +397,8 @@ def initial_means(cfg: CTOConfig) -> list[np.ndarray]:
         kn = buf.arrays["params"][k][: par0["n_knots"] * CHANNELS].reshape(-1, CHANNELS)
         n = cfg.par.n_knots
         kn = np.concatenate([kn, np.repeat(kn[-1:], max(0, n - len(kn)), 0)])[:n]
-        p = kn.ravel()
-        out.append(np.append(p, 0.0) if cfg.gait == "phase" else p)
+        phase = float(buf.arrays["params"][k][-1]) if par0.get("gait") == "phase" else 0.0
+        out.append(np.append(kn.ravel(), phase) if cfg.gait == "phase" else kn.ravel())
     return out
 
 

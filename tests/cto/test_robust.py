@@ -192,3 +192,24 @@ def test_committed_perturbation_table_reproduces(meta_path):
                            speed_noise=meta["speed_noise_m_s"], stages=[k])
     assert got.successes.iloc[0] == df.successes.iloc[k], (meta_path.name, k)
     assert int(df.meets_target.sum()) == meta["stages_at_target"]
+
+
+def test_init_from_a_buffer(robust_run):
+    """--init: stage k starts at the init buffer's stage-k keyframes, cut or padded to the horizon,
+    with its phase (0 from the symmetric v0 buffer); a buffer without the heights is refused."""
+    from bench.cto.optimize import initial_means
+
+    v0 = load_buffer(ROOT / "results" / "cto" / "jump_up" / "curricular")
+    cfg = CTOConfig(task="jump_up", horizon_steps=90, gait="phase", init=str(ROOT / "results/cto/jump_up/curricular"))
+    ms = initial_means(cfg)
+    assert len(ms) == 9 and ms[3].shape == (77,) and ms[3][-1] == 0.0
+    assert np.array_equal(ms[3][:-1], v0.arrays["params"][3][:76])
+    long = CTOConfig(task="jump_up", horizon_steps=130, init=cfg.init)  # 27 knots: the last one repeated twice
+    m = initial_means(long)[0].reshape(-1, 4)
+    assert m.shape == (27, 4) and np.array_equal(m[25], m[24]) and np.array_equal(m[26], m[24])
+    v2 = load_buffer(robust_run / "curricular")
+    c2 = CTOConfig(task="jump_up", stages=2, max_height=0.05, horizon_steps=20, gait="phase",
+                   init=str(robust_run / "curricular"))
+    assert [float(m[-1]) for m in initial_means(c2)] == [float(p[-1]) for p in v2.arrays["params"]]
+    with pytest.raises(UserError, match="has no stage at height 0.0125 m"):
+        initial_means(CTOConfig(task="jump_up", stages=5, max_height=0.05, init=cfg.init))
