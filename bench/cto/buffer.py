@@ -28,7 +28,9 @@ with NaN after that.
 Schema 2 (CTO v2, ``bench cto --perturbations K``) adds to ``buffer.npz``
   ``perturb_joints`` (M, K, 12) rad and ``perturb_dv`` (M, K) m/s  the K perturbed starts of each
   stage's robust objective (see :mod:`bench.cto.robust`); ``robust_objective`` (M,) its best mean;
-  ``robust_rate`` (M,) and ``val_rate`` (M,) the stored actions' success rate from those K starts
+  ``plan`` (M, T, 12) the whole open-loop action plan over the horizon (``actions`` stops where
+  the *nominal* rollout terminated, e.g. a fall after success; a perturbed start may succeed
+  later); ``robust_rate`` (M,) and ``val_rate`` (M,) the plan's success rate from those starts
   and from ``val_trials`` fresh ones;
 and to ``buffer.json`` a ``robustness`` block (noise sizes, how a start is perturbed, seeds) and
 per stage ``robust_objective``, ``success_rate_opt``, ``success_rate_val``, ``val_successes``,
@@ -63,7 +65,7 @@ from bench.errors import UserError
 
 SCHEMA = 2  # written when the robust arrays are given; otherwise schema 1, as v0 wrote it
 SCHEMAS = (1, 2)
-ROBUST_ARRAYS = ("perturb_joints", "perturb_dv", "robust_objective", "robust_rate", "val_rate")
+ROBUST_ARRAYS = ("perturb_joints", "perturb_dv", "robust_objective", "robust_rate", "val_rate", "plan")
 ARRAYS = ("qpos", "qvel", "obs", "actions", "rewards", "params", "height", "x", "objective", "returns",
           "length", "first_success_step", "is_success")
 
@@ -92,6 +94,13 @@ class Buffer:
     @property
     def heights(self) -> np.ndarray:
         return self.arrays["height"]
+
+    def plan(self, k: int) -> np.ndarray:
+        """Stage k's open-loop actions as the perturbation table replays them: the whole plan
+        (schema 2), else the stored actions up to the nominal rollout's end (schema 1)."""
+        if "plan" in self.arrays:
+            return self.arrays["plan"][k]
+        return self.arrays["actions"][k, : int(self.arrays["length"][k])]
 
     def trajectory(self, k: int) -> dict:
         """Stage k's unpadded (s_k, u_k, v_k): qpos, qvel, obs (L+1, .), actions, rewards (L, .)."""
@@ -241,7 +250,7 @@ def _validate(a: dict, man: dict, npz: Path) -> None:
     if "perturb_dv" in a:
         K = a["perturb_dv"].shape[1] if a["perturb_dv"].ndim == 2 else -1
         for k, s in {"perturb_joints": (M, K, 12), "perturb_dv": (M, K), "robust_objective": (M,),
-                     "robust_rate": (M,), "val_rate": (M,)}.items():
+                     "robust_rate": (M,), "val_rate": (M,), "plan": (M, T, 12)}.items():
             if a[k].shape != s:
                 bad(f"{k} has shape {a[k].shape}, expected {s}")
         if not isinstance(man.get("robustness"), dict):

@@ -244,6 +244,12 @@ def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, sta
         log(f"{label}stage {stage}: resumed mid-stage at iteration {start} ({evals} evaluations done)")
     max_iters = cfg.iterations if max_evaluations is None else int(np.ceil(max_evaluations / cfg.popsize))
     select = getattr(ev, "select", None)  # robust: the stored solution is picked on fixed starts
+    if select is not None and start == 0:
+        # the warm start itself is a candidate: a second pass from a robust buffer cannot end worse
+        f0, r0 = ev(best_x[None])
+        evals += 1
+        best_f, sel0 = select(best_x, float(f0[0]), r0, 0)
+        best_s = sel0 is not None and sel0 >= cfg.target - 1e-12
     for it in range(start, max_iters):
         if hasattr(ev, "set_generation"):
             ev.set_generation(it)

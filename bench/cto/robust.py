@@ -200,12 +200,13 @@ def add_robustness(cfg, results, man: dict, A: dict) -> None:
     measured robustness (on them and on ``cfg.val_trials`` fresh ones) in the buffer arrays and manifest."""
     M, K = len(results), cfg.select_trials
     A.update(perturb_joints=np.zeros((M, K, 12)), perturb_dv=np.zeros((M, K)), robust_objective=np.zeros(M),
-             robust_rate=np.zeros(M), val_rate=np.zeros(M))
+             robust_rate=np.zeros(M), val_rate=np.zeros(M),
+             plan=np.stack([knots_to_actions(r.best_params, cfg.par) for r in results]))
     env = _stage_env(man["env_id"], man["env_kwargs"])
     try:
         for k, r in enumerate(results):
             st = man["stages"][k]
-            acts = A["actions"][k, : int(A["length"][k])]
+            acts = A["plan"][k]
             po, pv = stage_perturbations(cfg, k, "select"), stage_perturbations(cfg, k, "val")
             so = rate_of_stage(env, st["reset_options"], acts, po, cfg.workers)
             sv = rate_of_stage(env, st["reset_options"], acts, pv, cfg.workers)
@@ -229,7 +230,7 @@ def add_robustness(cfg, results, man: dict, A: dict) -> None:
 
 def robustness_table(buf, trials: int, seed: int = 0, joint_noise: float = JOINT_NOISE,
                      speed_noise: float = SPEED_NOISE, workers: int = 1, stages=None):
-    """Per stage: success rate of replaying the stored open-loop actions from ``trials`` starts
+    """Per stage: success rate of replaying the stored open-loop plan (:meth:`Buffer.plan`) from ``trials`` starts
     perturbed by U[+-joint_noise] rad (joints) and U[+-speed_noise] m/s (forward velocity), drawn
     from ``default_rng([seed, k])`` (stage k). Works for schema-1 and schema-2 buffers."""
     import pandas as pd
@@ -239,12 +240,11 @@ def robustness_table(buf, trials: int, seed: int = 0, joint_noise: float = JOINT
     try:
         for k in range(len(buf)) if stages is None else stages:
             st = buf.manifest["stages"][k]
-            tr = buf.trajectory(k)
             pert = Perturbations.draw(trials, [seed, k], joint_noise, speed_noise)
-            s = rate_of_stage(env, st["reset_options"], tr["actions"], pert, workers, seed=buf.manifest["reset_seed"])
+            s = rate_of_stage(env, st["reset_options"], buf.plan(k), pert, workers, seed=buf.manifest["reset_seed"])
             rows.append({"task": buf.task, "stage": k, "height": float(buf.heights[k]), "trials": trials,
                          "successes": int(s.sum()), "success_rate": float(s.mean()),
-                         "nominal_success": bool(tr["is_success"])})
+                         "nominal_success": bool(buf.arrays["is_success"][k])})
     finally:
         env.close()
     return pd.DataFrame(rows)

@@ -102,7 +102,7 @@ def test_tiny_robust_cma_improves_the_objective():
     finally:
         ev.close()
     best = [h["best_so_far"] for h in r.history]
-    assert r.evaluations == 24 and len(best) == 4 and best == sorted(best, reverse=True)
+    assert r.evaluations == 25 and len(best) == 4 and best == sorted(best, reverse=True)  # + the start
     assert r.best_objective < f0 - 1.0  # better than standing still (f0) by more than noise
     assert {"gen_best_rate", "gen_max_rate"} <= set(r.history[0])
 
@@ -120,6 +120,9 @@ def test_schema2_buffer_round_trip(robust_run):
         st = man["stages"][k]
         assert st["val_trials"] == 4 and st["success_rate_val"] == buf.arrays["val_rate"][k]
         assert st["success_rate_opt"] in (0.0, 1 / 3, 2 / 3, 1.0)
+        L = int(buf.arrays["length"][k])
+        assert np.array_equal(buf.plan(k), knots_to_actions(buf.arrays["params"][k], Parametrisation(20, 5, "phase")))
+        assert buf.plan(k).shape == (20, 12) and np.array_equal(buf.plan(k)[:L], buf.arrays["actions"][k, :L])
         rep = buf.replay(k)  # the nominal trajectory still replays bit for bit
         assert rep["states_match"] and rep["is_success"] == st["is_success"]
     assert man["robustness"]["perturbations"] == 2 and man["robustness"]["select_trials"] == 3 and man["robustness"]["joint_noise_rad"] == 0.02
@@ -143,6 +146,7 @@ def test_committed_schema1_buffers_still_load():
     for task in ("hurdle", "jump_up"):
         buf = load_buffer(ROOT / "results" / "cto" / task / "curricular", task=task)
         assert buf.schema == 1 and "perturb_dv" not in buf.arrays and len(buf) == 9
+        assert np.array_equal(buf.plan(4), buf.trajectory(4)["actions"])  # schema 1: up to the nominal end
 
 
 def test_table_counts_equal_env_step_replays():
