@@ -123,7 +123,8 @@ class RobustEvaluator(Evaluator):
     ``pert``: a fixed :class:`Perturbations` set, or a function ``generation -> Perturbations``
     (fresh starts each CMA-ES generation, the same for the whole population of a generation).
     ``select``: optional fixed starts on which :meth:`select` measures the success rate of a
-    generation's best candidate (if it reaches ``target`` on its K starts); the stage keeps the
+    generation's best candidate (if it reaches ``target`` on its K starts and succeeds from the
+    nominal start, whose trajectory is the one stored for imitation); the stage keeps the
     candidate with the highest such rate (ties: lower objective).
     """
 
@@ -156,9 +157,9 @@ class RobustEvaluator(Evaluator):
         """(score, rate on the selection starts or None): lower score = better stored solution."""
         if self.select_starts is None:
             return f, None
-        if not res.is_success[i]:
-            return f + 1e4, None  # not measured: worse than any measured candidate
         acts = knots_to_actions(np.asarray(x), self.par)
+        if not res.is_success[i] or not success_from_starts(self.ro, self.task, acts, [self.ro.initial_state])[0]:
+            return f + 1e4, None  # not measured (the stored trajectory must succeed from the nominal start)
         rate = float(success_from_starts(self.ro, self.task, acts, self.select_starts).mean())
         return f - 1e3 * rate, rate
 
