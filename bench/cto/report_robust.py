@@ -22,7 +22,7 @@ def robustness_markdown(df, meta: dict) -> str:
              f"(seed {meta['seed']}); target >= {meta['target']:.0%} per stage.",
              "",
              "| stage | height (m) | nominal success | successes / trials | rate | 95 % interval | >= target |"
-             + (" stored: rate on K opt. starts | stored: rate on fresh starts |" if "stored_rate_opt" in df else ""),
+             + (" stored: rate on its selection starts | stored: rate on its validation starts |" if "stored_rate_opt" in df else ""),
              "|---|---|---|---|---|---|---|" + ("---|---|" if "stored_rate_opt" in df else "")]
     for r in df.itertuples():
         row = (f"| {r.stage} | {r.height:.2f} | {'yes' if r.nominal_success else 'no'} | {r.successes} / {r.trials} "
