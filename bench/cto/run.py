@@ -16,8 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-from bench.cto.optimize import (ENV_KWARGS, RESET_SEED, CTOConfig, Evaluator, StageResult,
-                                make_env, run_curriculum, run_vanilla)
+from bench.cto.optimize import (ENV_KWARGS, RESET_SEED, CTOConfig, Evaluator, StageResult, make_env,
+                                run_curriculum, run_vanilla)
 from bench.cto.trajectory import SUCCESS_BONUS, TERMINATION_PENALTY, knots_to_actions
 
 OBJECTIVE_TEXT = (f"minimise -(return + {SUCCESS_BONUS:g} * success - {TERMINATION_PENALTY:g} * "
@@ -87,8 +87,18 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
     man = {"task": cfg.task, "env_id": cfg.env_id, "env_kwargs": dict(ENV_KWARGS),
            "reset_seed": RESET_SEED, "dt": 0.03, "stages": stages, "parametrisation": par.to_dict(),
            "objective": OBJECTIVE_TEXT}
+    if cfg.robust:
+        from bench.cto.robust import add_robustness
+
+        man["objective"] = ROBUST_OBJECTIVE_TEXT
+        add_robustness(cfg, results, man, A)
     save_buffer(path_npz, man, A)
     return man
+
+
+ROBUST_OBJECTIVE_TEXT = ("minimise the mean over the stage's K perturbed starts of -(return + "
+                         f"{SUCCESS_BONUS:g} * success - {TERMINATION_PENALTY:g} * terminated); return = sum "
+                         "of the env's task reward; the stored actions are the best mean's, from the nominal start")
 
 
 def history_frame(results: list[StageResult]):
@@ -108,7 +118,7 @@ def write_run(cfg: CTOConfig, out: Path, mode: str, results: list[StageResult], 
     solved = [s["height"] for s in man_buf["stages"] if s["is_success"]]
     manifest = {"schema": 1, "kind": f"cto-{mode}", "task": cfg.task, "env_id": cfg.env_id,
                 "mode": mode, "settings": {**cfg.settings(), "workers": cfg.workers},
-                "heights": [r.height for r in results], "seed": cfg.seed, "objective": OBJECTIVE_TEXT,
+                "heights": [r.height for r in results], "seed": cfg.seed, "objective": man_buf["objective"],
                 "parametrisation": cfg.par.to_dict(), "evaluations": evals,
                 "stages": [r.summary() for r in results],
                 "stages_solved": len(solved), "highest_height_solved": max(solved) if solved else None,
