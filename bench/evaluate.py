@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from bench.errors import UserError
+from bench.errors import CommandFailed, UserError
 from bench.io import ensure_writable_dir, read_json
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.tables import budget_table, staged, write_tables
@@ -439,6 +439,6 @@ def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, env
     except OSError as exc:
         if exc.errno != errno.ENOSPC:
             raise
-        raise UserError(f"no space left on the device of '{out}' while writing the tables; the previous tables "
+        raise CommandFailed(f"no space left on the device of '{out}' while writing the tables; the previous tables "
                         f"there are untouched: free some space and run bench evaluate again") from None
     return EvalOutput(df, skipped, [out / n for n in names], budget)

@@ -36,7 +36,7 @@ import numpy as np
 from bench import __version__
 from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
 from bench.config import RunSpec, model_kwargs, resolve_hyperparams
-from bench.errors import BenchWarning, UserError
+from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir, read_json
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
@@ -198,7 +198,7 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
         except OSError as exc:
             if exc.errno != errno.ENOSPC:
                 raise
-            raise UserError(f"no space left on the device of '{run_dir}' (writing {exc.filename or 'a file'}); "
+            raise CommandFailed(f"no space left on the device of '{run_dir}' (writing {exc.filename or 'a file'}); "
                             f"its manifest says failed at its last checkpoint: free some space and pass --resume "
                             f"to continue it") from None
         finally:

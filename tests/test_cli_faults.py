@@ -188,7 +188,9 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
     p = _bench(*TRAIN, "--timesteps", "1200", "--out", small_disk / "r", "--resume")
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 1 and len(lines) == 1, p.stderr[-3000:]
-    assert lines[0].startswith(f"error: {os.strerror(errno.ENOSPC)}") and "free space" in lines[0]
+    # bench.train names the run folder and says the manifest is marked failed (exit 1: not bad input)
+    assert lines[0].startswith("error: no space left on the device of ") and "free some space" in lines[0]
+    assert "--resume" in lines[0]
     # every file written before is still whole: the manifest and tables parse, the checkpoint is a good
     # zip, eval.csv keeps its rows (later evaluations may have been added before the disk filled)
     json.loads((run / "manifest.json").read_text())
@@ -205,7 +207,7 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
                "--quiet")
     lines = [x for x in p.stderr.strip().splitlines() if not x.startswith(("evaluated", "skipped"))]
     assert p.returncode == 1 and len(lines) == 1, p.stderr[-3000:]
-    assert lines[0].startswith(f"error: {os.strerror(errno.ENOSPC)}")
+    assert lines[0].startswith("error: no space left on the device of ") and "previous tables" in lines[0]
     for f, data in before.items():  # the previous table set is untouched
         if f.parent.name == "ev":
             assert f.read_bytes() == data, f

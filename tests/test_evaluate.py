@@ -5,7 +5,7 @@ import pytest
 
 from bench import registry
 from bench.config import RunSpec
-from bench.errors import UserError
+from bench.errors import CommandFailed, UserError
 from pathlib import Path
 
 from bench.evaluate import TEST_SEED_BASE, evaluate_runs, load_run, parse_sweep, run_episodes
@@ -351,7 +351,7 @@ def test_full_disk_while_writing_the_tables_keeps_the_previous_set(tmp_path, toy
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(T, "aggregate_table", full)
-    with pytest.raises(UserError, match=r"no space left on the device of '.*rep' while writing the tables; the "
+    with pytest.raises(CommandFailed, match=r"no space left on the device of '.*rep' while writing the tables; the "
                                         r"previous tables there are untouched"):
         evaluate_runs(toy_runs / "results", episodes=2, out=rep, progress=False)
     assert {p.name: p.read_bytes() for p in first.files} == old and T.staging_folders(rep) == []

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from bench.config import RunSpec
-from bench.errors import UserError
+from bench.errors import CommandFailed, UserError
 from bench.train import Diverged, parse_seeds, train
 
 PPO_SMALL = {"n_steps": 128, "batch_size": 64, "n_epochs": 2, "net_arch": [16], "normalize": True}
@@ -439,7 +439,7 @@ def test_full_disk_marks_the_manifest_failed_and_says_so_in_one_line(tmp_path, m
 
     monkeypatch.setattr(train_mod, "atomic_write_json", write)
     monkeypatch.setattr(PPO, "save", save_fails)
-    with pytest.raises(UserError, match=r"no space left on the device of '.*seed0' \(writing .*model.zip.*\); its "
+    with pytest.raises(CommandFailed, match=r"no space left on the device of '.*seed0' \(writing .*model.zip.*\); its "
                                         r"manifest says failed at its last checkpoint: free some space and pass "
                                         r"--resume"):
         train(_spec(tmp_path, timesteps=1024, eval_freq=0, checkpoint_freq=256))

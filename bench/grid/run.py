@@ -150,20 +150,20 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
     commit, dirty = check_tree(allow_dirty)
     out, report = Path(out), Path(report)
     read_grid_manifest(out)  # a corrupt grid.json is an error before anything is created
+    runner = _engine(engine, address, workers)  # fails fast (ray missing, cluster unreachable), before any folder
     ensure_writable_dir(out, "--out")
     with exclusive(out / FOLDER_LOCK, str(out)):  # one driver per grid folder, for the whole run
-        return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, address, force, quiet, stream)
+        return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, runner, force, quiet, stream)
 
 
 def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, workers: int, retries: int, engine: str,
-                address: str | None, force: bool, quiet: bool, stream) -> int:
+                runner, force: bool, quiet: bool, stream) -> int:
     from bench.grid.eta import GridProgress
     from bench.io import ensure_writable_dir
     from bench.provenance import host_info, now_iso
 
     previous = read_grid_manifest(out)
     cells = plan(grid, out, force=force)
-    runner = _engine(engine, address, workers)  # fails fast (ray missing, cluster unreachable)
     ensure_writable_dir(report, "--report")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
