@@ -201,7 +201,10 @@ def test_train_env_kwargs_reach_training_envs_only(tmp_path):
 
 
 class _Standing:
-    def predict(self, obs, deterministic=True):
+    """A policy that always sends the standing pose; SB3's predict signature (state for recurrent
+    policies, which bench.evaluate passes)."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return np.zeros(12), None
 
 
