@@ -41,6 +41,7 @@ def test_train_bad_input(tmp_path, args, message):
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.slow
 def test_unwritable_out_and_existing_run(tmp_path):
     (tmp_path / "file").write_text("x")
     rc, _, err = bench("train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "16",
@@ -58,6 +59,7 @@ def test_unwritable_out_and_existing_run(tmp_path):
     assert rc == 2 and "exclude each other" in err
 
 
+@pytest.mark.slow
 def test_two_workers_train_two_seeds(tmp_path):
     rc, out, err = bench("train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "200", "--seeds", "0-1",
                          "--workers", "2", "--eval-freq", "100", "--eval-episodes", "1", "--set", "net_arch=[8]",
@@ -153,6 +155,7 @@ def test_train_default_output_is_under_bench_home(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+@pytest.mark.slow
 def test_perf_bare_script_takes_the_class_from_the_registry():
     """The bare side of `bench perf` runs any registered algorithm, here our own VPG (in no hand table)."""
     from bench.perf import BARE_SCRIPT, _run

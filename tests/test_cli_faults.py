@@ -174,6 +174,7 @@ TRAIN = ["train", "--env", "Pendulum-v1", "--algo", "a2c", "--eval-freq", "100",
          "--set", "net_arch=[8]", "--no-progress"]
 
 
+@pytest.mark.slow
 def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(tmp_path, small_disk):
     run = small_disk / "r/Pendulum-v1/a2c/seed0"
     p = _bench(*TRAIN, "--timesteps", "400", "--out", small_disk / "r")

@@ -12,6 +12,8 @@ from bench.evaluate import evaluate_runs
 from bench.registry import ALGOS, ENVS
 from bench.train import train
 
+pytestmark = pytest.mark.slow  # the quick check (pytest -m "not slow") leaves it out
+
 # the Gymnasium-family suite envs (Laikago's 600-step evaluation episodes would make this slow;
 # tests/envs and tests/ctorl train on them)
 GYM_ENVS = [e for e, entry in ENVS.items() if entry.family in ("box2d", "mujoco")]

@@ -215,6 +215,7 @@ def test_table_set_is_swapped_in_whole(tmp_path, toy_runs, monkeypatch):
     assert T.staging_folders(rep) == []
 
 
+@pytest.mark.slow
 def test_workers_give_the_same_episodes_and_one_line_per_run(tmp_path, pendulum_runs, capsys):
     one = evaluate_runs(pendulum_runs, episodes=2, out=tmp_path / "a", progress=True)
     lines1 = capsys.readouterr().out.strip().splitlines()

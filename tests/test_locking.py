@@ -30,7 +30,7 @@ from bench.train import train
 from grid.helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, descendants, kill_all, manifest, run_bench,
                           wait_for)
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 TINY = {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "net_arch": [16]}
 HOLDER_LINE = r"error: '{what}' is being written by another bench command \(PID {pid} on {host}, since "

@@ -52,6 +52,7 @@ def tiny_runs(tmp_path_factory):
 
 @pytest.mark.parametrize("env,algo,extra", [("Hopper-v5", "ppo", []), ("BipedalWalker-v3", "a2c", []),
                                             ("LaikagoHurdle-v0", "ppo", ["--set", "height=0.3"])])
+@pytest.mark.slow
 def test_clip_of_a_test_episode_has_one_frame_per_step_and_the_evaluate_return(tiny_runs, tmp_path, env, algo,
                                                                                extra):
     run_dir = tiny_runs / env / algo / "seed0"
@@ -74,6 +75,7 @@ def test_clip_of_a_test_episode_has_one_frame_per_step_and_the_evaluate_return(t
         assert info["height"] == 0.3 and "is_success" in info
 
 
+@pytest.mark.slow
 def test_default_out_is_the_run_folder_and_the_report_embeds_it_or_records_it(tiny_runs, tmp_path):
     run_dir = tmp_path / "results/Hopper-v5/ppo/seed0"
     shutil.copytree(tiny_runs / "Hopper-v5/ppo/seed0", run_dir)
@@ -105,6 +107,7 @@ def test_default_out_is_the_run_folder_and_the_report_embeds_it_or_records_it(ti
     assert not (run_dir / "videos").exists()
 
 
+@pytest.mark.slow
 def test_buffer_stage_replays_exactly_and_grid_tiles_all_stages(tmp_path):
     p = _bench("record", "--buffer", HURDLE_BUFFER, "--stage", "8", "--out", tmp_path, "--size", f"{W}x{H}",
                "--no-gif")

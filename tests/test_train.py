@@ -355,6 +355,7 @@ def test_tensorboard_event_files_in_the_run_folder(tmp_path):
     assert len(events) == 1 and events[0].stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_sigkilled_run_keeps_its_session_and_resumes(tmp_path):
     """A hard kill cannot close its session: the next --resume records it as killed."""
     import os

@@ -169,6 +169,7 @@ def test_joint_limit_violation_is_detected():
     assert term and info["joint_limit"]
 
 
+@pytest.mark.slow
 def test_random_actions_100k_steps_no_nan_or_explosion():
     env = gym.make(ID)  # TimeLimit included
     env.action_space.seed(0)

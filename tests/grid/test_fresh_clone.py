@@ -15,7 +15,7 @@ import pytest
 
 from .helpers import PPO_TINY, REPO, manifest, run_bench
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 
 def _git(*args, cwd):

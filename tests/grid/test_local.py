@@ -17,7 +17,7 @@ from bench.grid.state import read_grid_manifest
 from .helpers import (PPO_TINY, REPO, alive, bench_cmd, cells, children, descendants, kill_all, manifest,
                       no_partial_files, run_bench, wait_for)
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 
 STEPS = "4096"  # a few seconds of training per cell (5 s on a loaded 2-core machine): long enough to be killed mid-training

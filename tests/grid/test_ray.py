@@ -28,7 +28,7 @@ except ImportError:
 if not HAVE_RAY and os.environ.get("CI", "").lower() == "true":
     pytest.fail("ray is not installed under CI=true: install the test extra (pip install -e '.[test]')",
                 pytrace=False)
-pytestmark = [pytest.mark.skipif(not HAVE_RAY, reason="ray is not installed (pip install -e '.[ray]')"),
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(not HAVE_RAY, reason="ray is not installed (pip install -e '.[ray]')"),
               pytest.mark.timeout(400)]
 
 

@@ -18,6 +18,7 @@ from tune_helpers import tune_args
 ALGOS = ["vpg", "trpo", "ppo", "a2c", "sac", "td3", "tqc", "crossq", "ppo-lstm"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ALGOS)
 def test_smoke_every_algorithm(tmp_path, algo, capsys):
     assert main(tune_args(tmp_path, algo, 2, 300, eval_freq=100)) == 0
@@ -87,6 +88,7 @@ def test_best_file_names_itself_as_a_reader_of_the_repository_types_it(tmp_path)
     assert command_path(outside) == str(outside)  # no work tree above it: the path as given
 
 
+@pytest.mark.slow
 def test_rerun_continues_to_the_total_target(tmp_path, capsys):
     assert main(tune_args(tmp_path, "a2c", 2, 200, eval_freq=100)) == 0
     assert main(tune_args(tmp_path, "a2c", 3, 200, eval_freq=100)) == 0
@@ -101,6 +103,7 @@ def test_rerun_continues_to_the_total_target(tmp_path, capsys):
     assert len({t.params["learning_rate"] for t in study.trials}) == 3
 
 
+@pytest.mark.slow
 def test_final_test_reuses_complete_seeds_resumes_interrupted_ones_and_retrains_on_a_new_budget(tmp_path, capsys):
     import json
 

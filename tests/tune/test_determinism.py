@@ -25,6 +25,7 @@ def _trial(tmp_path, name, seeds, number=0):
     return lock, infos, evals, reported
 
 
+@pytest.mark.slow
 def test_same_trial_twice_and_each_seed_alone_give_identical_evaluations(tmp_path):
     lock_a, infos_a, evals_a, reported_a = _trial(tmp_path, "a", (0, 1))
     lock_b, _, evals_b, reported_b = _trial(tmp_path, "b", (0, 1))

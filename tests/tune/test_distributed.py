@@ -23,6 +23,8 @@ from bench.tune.storage import open_storage
 from grid.helpers import alive, descendants, kill_all, wait_for
 from tune_helpers import REPO, bench_cmd, run_bench, tune_args, unique_name
 
+pytestmark = pytest.mark.slow  # the quick check (pytest -m "not slow") leaves it out
+
 
 def _study(url, name):
     return optuna.load_study(study_name=name, storage=open_storage(url, heartbeat_s=1))

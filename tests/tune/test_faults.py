@@ -66,6 +66,7 @@ class _Context:
             pass
 
 
+@pytest.mark.slow
 def test_a_worker_killed_after_the_study_completed_exits_0_and_before_exits_1(tmp_path, capsys, monkeypatch):
     assert main(tune_args(tmp_path, "a2c", 1, 200, eval_freq=100)) == 0  # the study holds its 1 trial
     capsys.readouterr()
