@@ -140,6 +140,9 @@ def test_a_dead_holders_lock_is_taken_over_with_one_warning(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------ killed drivers
+# the killed runs' budget: both seeds must still be training past a checkpoint when the driver dies
+BUDGET, EVAL_FREQ = 8192, 2048
+
 def _wait_training(proc, out, n):
     """``n`` run folders under ``out`` with a checkpoint taken and still running."""
     def ready():
@@ -169,7 +172,7 @@ def test_sigkilled_train_seeds_driver_leaves_no_worker_and_resume_is_exact(tmp_p
     rerun with --resume ends on the uninterrupted run's steps and evaluation rows."""
     out = tmp_path / "runs"
     args = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--seeds", "0-1", "--workers", "2", "--timesteps",
-            "2048", "--eval-freq", "512", "--out", str(out), *PPO_TINY]
+            str(BUDGET), "--eval-freq", str(EVAL_FREQ), "--out", str(out), *PPO_TINY]
     proc = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     workers = []
     try:
@@ -185,12 +188,12 @@ def test_sigkilled_train_seeds_driver_leaves_no_worker_and_resume_is_exact(tmp_p
     assert any(m["status"] == "interrupted" for m in killed.values()), killed  # stopped by their SIGTERM
     again = run_bench(*args, "--resume", timeout=240)
     assert again.returncode == 0, (again.stdout + again.stderr, killed)
-    base = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=2048, out=tmp_path / "base",
-                         overrides=dict(TINY), eval_freq=512, progress=False)).run_dir
+    base = train(RunSpec(env="Pendulum-v1", algo="ppo", seed=0, timesteps=BUDGET, out=tmp_path / "base",
+                         overrides=dict(TINY), eval_freq=EVAL_FREQ, progress=False)).run_dir
     for rd in cells(out):
         m = manifest(rd)
-        assert m["status"] == "complete" and m["steps_done"] == 2048, m
-        assert _eval_steps(rd) == _eval_steps(base)  # 0, 512, ..., 2048: no row past the budget
+        assert m["status"] == "complete" and m["steps_done"] == BUDGET, m
+        assert _eval_steps(rd) == _eval_steps(base)  # 0, 2048, ..., 8192: no row past the budget
         assert m["sessions"][-1]["status"] == "complete" and "session" not in m
 
 
@@ -199,8 +202,11 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
     grid.json lists every cell with every attempt of both sessions; then a `--tables` killed
     between the renames of its swap is finished by the next `--tables`."""
     out = tmp_path / "g"
-    args = ["grid", "--envs", "Pendulum-v1", "--algos", "ppo", "--seeds", "0-1", "--timesteps", "2048",
-            "--episodes", "2", "--eval-freq", "512", "--workers", "2", "--out", str(out), "--allow-dirty",
+    # 8 192 steps (evaluated every 2 048): long enough that both cells are still training past their
+    # first checkpoint when the driver is killed, on a fast quiet machine too (at 2 048 a cell could
+    # finish before the other had checkpointed, and the wait below timed out)
+    args = ["grid", "--envs", "Pendulum-v1", "--algos", "ppo", "--seeds", "0-1", "--timesteps", str(BUDGET),
+            "--episodes", "2", "--eval-freq", str(EVAL_FREQ), "--workers", "2", "--out", str(out), "--allow-dirty",
             *PPO_TINY]
     proc = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     workers = []
@@ -216,9 +222,9 @@ def test_sigkilled_grid_driver_then_rerun_is_exact_and_recorded(tmp_path):
     assert again.returncode == 0, again.stdout + again.stderr
     for rd in cells(out):
         m = manifest(rd)
-        assert m["status"] == "complete" and m["steps_done"] == 2048
+        assert m["status"] == "complete" and m["steps_done"] == BUDGET
         n = get_env("Pendulum-v1").eval_episodes
-        assert _eval_steps(rd) == [t for t in (0, 512, 1024, 1536, 2048) for _ in range(n)]
+        assert _eval_steps(rd) == [t for t in range(0, BUDGET + 1, EVAL_FREQ) for _ in range(n)]
     gm = json.loads((out / "grid.json").read_text())
     assert len(gm["sessions"]) == 2 and gm["driver"] is None
     assert set(gm["cells"]) == {"Pendulum-v1/ppo/seed0", "Pendulum-v1/ppo/seed1"}
