@@ -5,7 +5,7 @@
 # reference: one public mean final return per environment, all from ONE source and
 #   ONE algorithm so that the scale means the same thing on every task:
 #   rl-baselines3-zoo benchmark.md, TD3 (1M steps, one trained agent evaluated for
-#   about 150k steps), as copied into /work/shared/reference-results.md.  The zoo ran
+#   about 150k steps), as copied into the team notes shared/reference-results.md.  The zoo ran
 #   the MuJoCo v3 environments; we run v5, so 1.0 means "about the zoo's TD3", not an
 #   exact target.  BipedalWalker-v3's TD3 306.0 is close to Gymnasium's "solved"
 #   threshold of 300.

@@ -1,5 +1,5 @@
 """Generate envs/assets/laikago.xml (our own MJCF Laikago) from the numbers in
-/work/shared/laikago-facts.md, description B (Unitree laikago.urdf: CAD inertias,
+the team notes shared/laikago-facts.md, description B (Unitree laikago.urdf: CAD inertias,
 z-up / x-forward frame, joint zero = legs straight down).
 
 Run:  python envs/tools/make_laikago_xml.py   (rewrites the asset; commit both)
