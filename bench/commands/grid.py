@@ -69,6 +69,7 @@ def resolve_grid(args):
         changes["envs"] = _names_once(args.envs, "--envs", "get_env", "id")
     if args.algos is not None:
         changes["algos"] = _names_once(args.algos, "--algos", "get_algo", "name")
+        changes.update(_narrowed_overrides(grid, changes["algos"]))
     if args.seeds is not None:
         changes["seeds"] = tuple(parse_seeds(args.seeds, unique=True))
     if args.set:
@@ -78,7 +79,7 @@ def resolve_grid(args):
     if args.preset is not None:
         changes["preset"] = args.preset
     if args.set:
-        changes["overrides"] = {**grid.overrides, **parse_set(args.set)}
+        changes["overrides"] = {**changes.get("overrides", grid.overrides), **parse_set(args.set)}
     if args.episodes is not None:
         changes["test_episodes"] = args.episodes
     if args.eval_freq is not None:
@@ -86,6 +87,18 @@ def resolve_grid(args):
     if args.grid is None and any(getattr(args, k) is not None for k in ONE_OFF):
         changes["name"] = "custom"  # a one-off grid: its own default folder, never main's
     return grid.with_changes(**changes) if changes else grid
+
+
+def _narrowed_overrides(grid, names) -> dict:
+    """A grid file's overrides kept for the algorithms ``--algos`` selects: the file was checked
+    against all of its algorithms, so a key (or an ``algo_overrides`` entry) of an algorithm left out
+    is dropped, not an error (``--algos ppo`` runs a grid's baseline cells first)."""
+    from bench.config import algo_schema
+    from bench.registry import get_algo
+
+    algos = {get_algo(n).name for n in names}
+    return {"overrides": {k: v for k, v in grid.overrides.items() if any(k in algo_schema(a) for a in algos)},
+            "algo_overrides": {a: v for a, v in grid.algo_overrides.items() if a in algos}}
 
 
 def _names_once(text: str, flag: str, lookup: str, attr: str) -> tuple[str, ...]:

@@ -90,3 +90,22 @@ def test_unknown_grid_name_lists_the_closest(capsys, tmp_path):
 def test_non_positive_budget_flag(capsys, tmp_path):
     assert main(["grid", "--timesteps", "0", "--out", str(tmp_path / "o")]) == 2
     assert "'timesteps'" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_algos_flag_runs_a_subset_of_a_grid_with_other_algorithms_overrides(tmp_path, capsys):
+    """--algos ppo on a grid whose overrides are for other algorithms too: the ppo cells plan with
+    the grid's ppo-applicable overrides, the others are dropped (not 'a hyperparameter of none')."""
+    import argparse
+
+    from bench.commands.grid import resolve_grid
+
+    path = _write(tmp_path, "envs: [Pendulum-v1]\nalgos: [ppo, sac]\ntimesteps: 1000\n"
+                            "overrides: {gamma: 0.9, tau: 0.01}\nalgo_overrides: {sac: {buffer_size: 5000}}\n")
+    args = argparse.Namespace(grid=str(path), envs=None, algos="ppo", seeds=None, set=None, timesteps=None,
+                              preset=None, episodes=None, eval_freq=None)
+    grid = resolve_grid(args)
+    assert grid.algos == ("ppo",) and grid.overrides == {"gamma": 0.9} and grid.algo_overrides == {}
+    assert [s.overrides for s in grid.specs(tmp_path)] == [{"gamma": 0.9}] * 2
+    args.set = ["tau=0.02"]  # an explicit --set still names the algorithms it reaches
+    with pytest.raises(UserError, match="tau"):
+        resolve_grid(args)
