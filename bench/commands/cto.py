@@ -70,6 +70,9 @@ def add_parser(subparsers) -> None:
                     help="fixed perturbed starts that pick the stored solution per stage (default 24)")
     v2.add_argument("--init", default=None, metavar="BUFFER",
                     help="start stage k from this buffer's stage-k keyframes with --sigma-warm (e.g. the v0 buffer)")
+    v2.add_argument("--starts", default=None, metavar="HARVEST",
+                    help="running starts harvested from a policy (python -m bench.cto.harvest) instead of perturbed "
+                         "standing starts; stage 0 starts from keyframes fitted to the policy's actions (bench/cto/running.py)")
     v2.add_argument("--robustness", type=Path, default=None, metavar="BUFFER",
                     help="perturbation table of a buffer (schema 1 or 2): per stage the success rate of its "
                          "stored actions from --trials perturbed starts; writes <reports>/<task>_robustness.{csv,md,json}")
@@ -78,7 +81,8 @@ def add_parser(subparsers) -> None:
 
 
 V2_DEFAULTS = {"env_version": "v0", "gait": "symmetric", "perturbations": 0, "joint_noise": 0.02,
-               "speed_noise": 0.3, "target": 0.8, "val_trials": 32, "select_trials": 24, "init": None}
+               "speed_noise": 0.3, "target": 0.8, "val_trials": 32, "select_trials": 24, "init": None,
+               "starts": None}
 
 
 def _task(name: str) -> str:

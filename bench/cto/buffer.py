@@ -34,7 +34,14 @@ Schema 2 (CTO v2, ``bench cto --perturbations K``) adds to ``buffer.npz``
   and from ``val_trials`` fresh ones;
 and to ``buffer.json`` a ``robustness`` block (noise sizes, how a start is perturbed, seeds) and
 per stage ``robust_objective``, ``success_rate_opt``, ``success_rate_val``, ``val_successes``,
-``val_trials``. Everything of schema 1 keeps its meaning (the stored trajectory is the one from the
+``val_trials``. Schema 3 (``bench cto --starts HARVEST``, :mod:`bench.cto.running`): running starts harvested from a
+policy instead of perturbed standing ones. ``buffer.npz`` has schema 1's arrays plus
+``robust_objective``, ``robust_rate``, ``val_rate``, ``plan`` (as schema 2) and each stage's stored
+start ``start_state`` (M, S) (``mjSTATE_FULLPHYSICS``), ``start_warmstart`` (M, nv),
+``start_prev_action`` (M, 12), ``start_sensordata`` (M, nsensordata); ``qpos[k, 0]`` is that
+start. The replay resets the env with ``reset_options`` and then restores the start
+(:func:`bench.cto.harvest.restore`); the ``robustness`` block names the harvest and its sets.
+Everything of schema 1 keeps its meaning (the stored trajectory is the one from the
 nominal, unperturbed start), so schema-1 readers of these keys work on both; schema-1 buffers load
 as before.
 
@@ -64,8 +71,11 @@ import numpy as np
 from bench.errors import UserError
 
 SCHEMA = 2  # written when the robust arrays are given; otherwise schema 1, as v0 wrote it
-SCHEMAS = (1, 2)
+SCHEMAS = (1, 2, 3)
 ROBUST_ARRAYS = ("perturb_joints", "perturb_dv", "robust_objective", "robust_rate", "val_rate", "plan")
+# schema 3: running starts (bench.cto.running): the nominal start of each stage instead of the perturbations
+HARVEST_ARRAYS = ("robust_objective", "robust_rate", "val_rate", "plan", "start_state", "start_warmstart",
+                  "start_prev_action", "start_sensordata")
 ARRAYS = ("qpos", "qvel", "obs", "actions", "rewards", "params", "height", "x", "objective", "returns",
           "length", "first_success_step", "is_success")
 
@@ -134,8 +144,11 @@ class Buffer:
         try:
             tr = self.trajectory(k)
             st = self.manifest["stages"][k]
-            out = replay_actions(env, tr["actions"], seed=self.manifest["reset_seed"],
-                                 options=st["reset_options"])
+            if "start_state" in self.arrays:  # schema 3: restore the harvested start, then step
+                out = _replay_from_start(env, tr["actions"], self, k, st["reset_options"])
+            else:
+                out = replay_actions(env, tr["actions"], seed=self.manifest["reset_seed"],
+                                     options=st["reset_options"])
         finally:
             if own:
                 env.close()
@@ -156,6 +169,24 @@ class Buffer:
                 f"(pip install mujoco=={self.recorded_mujoco})")
 
 
+def _replay_from_start(env, actions, buf: Buffer, k: int, options: dict) -> dict:
+    """``env.step`` replay of ``actions`` from stage k's stored start (schema 3)."""
+    from bench.cto.harvest import restore
+
+    a = buf.arrays
+    restore(env, a["start_state"][k], a["start_warmstart"][k], a["start_prev_action"][k], options["height"],
+            options["x"], a["start_sensordata"][k])
+    qpos, infos, term = [env.unwrapped.data.qpos.copy()], [], False
+    for u in actions:
+        _, _, term, trunc, info = env.step(u)
+        qpos.append(env.unwrapped.data.qpos.copy())
+        infos.append(info)
+        if term or trunc:
+            break
+    return {"qpos": np.array(qpos), "infos": infos, "terminated": bool(term),
+            "is_success": bool(infos[-1]["is_success"]) if infos else False}
+
+
 def _sha256(b: bytes) -> str:
     return hashlib.sha256(b).hexdigest()
 
@@ -168,7 +199,7 @@ def save_buffer(path_npz: Path, manifest: dict, arrays: dict) -> None:
     missing = [k for k in ARRAYS if k not in arrays]
     if missing:
         raise ValueError(f"buffer arrays missing: {missing}")
-    names = _names(2 if all(k in arrays for k in ROBUST_ARRAYS) else 1)
+    names = _names(3 if all(k in arrays for k in HARVEST_ARRAYS) else 2 if all(k in arrays for k in ROBUST_ARRAYS) else 1)
     import mujoco
 
     bio = io.BytesIO()
@@ -176,7 +207,7 @@ def save_buffer(path_npz: Path, manifest: dict, arrays: dict) -> None:
     data = bio.getvalue()
     with atomic_path(path_npz) as tmp:
         tmp.write_bytes(data)
-    atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": 1 if names == ARRAYS else 2,
+    atomic_write_json(path_npz.with_suffix(".json"), {**manifest, "schema": SCHEMAS[[_names(n) for n in SCHEMAS].index(names)],
                                                       "kind": "cto-buffer",
                                                       "npz_sha256": _sha256(data),
                                                       "mujoco": mujoco.__version__})
@@ -220,7 +251,7 @@ def load_buffer(path: Path | str, task: str | None = None) -> Buffer:
 
 
 def _names(schema: int) -> tuple:
-    return ARRAYS + (ROBUST_ARRAYS if schema == 2 else ())
+    return ARRAYS + {1: (), 2: ROBUST_ARRAYS, 3: HARVEST_ARRAYS}[schema]
 
 
 def _run_mujoco(folder: Path) -> str | None:
@@ -247,6 +278,8 @@ def _validate(a: dict, man: dict, npz: Path) -> None:
     for k in ("height", "x", "objective", "returns", "length", "first_success_step", "is_success"):
         if a[k].shape != (M,):
             bad(f"{k} has shape {a[k].shape}, expected ({M},)")
+    if "start_state" in a and a["start_state"].shape[0] != M:
+        bad(f"start_state has {a['start_state'].shape[0]} rows, expected {M}")
     if "perturb_dv" in a:
         K = a["perturb_dv"].shape[1] if a["perturb_dv"].ndim == 2 else -1
         for k, s in {"perturb_joints": (M, K, 12), "perturb_dv": (M, K), "robust_objective": (M,),

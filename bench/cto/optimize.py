@@ -35,8 +35,6 @@ result as an uninterrupted one.
 
 from __future__ import annotations
 
-import io
-import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -44,6 +42,7 @@ from typing import Callable
 
 import numpy as np
 
+from bench.cto.checkpoint import _partial_path, _stage_path, check_resume, load_stage, save_stage  # noqa: F401
 from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
 from bench.errors import UserError
 
@@ -79,6 +78,7 @@ class CTOConfig:
     val_trials: int = 32
     select_trials: int = 24
     init: str | None = None  # a buffer whose stage-k keyframes start stage k (sigma_warm), e.g. v0's
+    starts: str | None = None  # a harvest folder (bench.cto.harvest): running starts instead of perturbed standing
 
     @property
     def par(self) -> Parametrisation:
@@ -112,6 +112,8 @@ class CTOConfig:
         for name in ("joint_noise", "speed_noise"):
             if not (0 <= getattr(self, name) < float("inf")):
                 raise UserError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {getattr(self, name)}")
+        if self.starts is not None and self.perturbations < 1:
+            raise UserError("--starts needs --perturbations K >= 1 (the K harvested starts of each generation)")
         if not (0 < self.target <= 1):
             raise UserError(f"--target must be in (0, 1] (a success rate), got {self.target}")
         if self.stages < 1:
@@ -141,7 +143,7 @@ class CTOConfig:
         d.pop("workers")
         v0 = CTOConfig()
         for k in ("env_version", "gait", "perturbations", "joint_noise", "speed_noise", "target", "val_trials",
-                  "select_trials", "init"):
+                  "select_trials", "init", "starts"):
             if not self.robust and d[k] == getattr(v0, k):
                 d.pop(k)
         return d
@@ -296,58 +298,15 @@ def make_evaluator(cfg: CTOConfig, k: int, h: float) -> Evaluator:
     """Stage k's evaluator: nominal (v0) or robust over the stage's K perturbed starts (v2)."""
     if not cfg.robust:
         return Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
+    if cfg.starts:
+        from bench.cto.running import HarvestEvaluator
+
+        return HarvestEvaluator(cfg, k, h)
     from bench.cto.robust import RobustEvaluator, stage_perturbations
 
     return RobustEvaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers,
                            lambda g: stage_perturbations(cfg, k, "opt", g), cfg.target,
                            version=cfg.env_version, select=stage_perturbations(cfg, k, "select"))
-
-
-# ------------------------------------------------------------------ checkpoints
-def _stage_path(out: Path, k: int) -> Path:
-    return out / "stages" / f"stage_{k:02d}.npz"
-
-
-def _partial_path(out: Path, k: int) -> Path:
-    return out / "stages" / f"stage_{k:02d}.partial.pkl"
-
-
-def save_stage(out: Path, r: StageResult) -> None:
-    from bench.io import atomic_path
-
-    meta = json.dumps(r.summary())
-    hist = json.dumps(r.history)
-    buf = io.BytesIO()
-    np.savez(buf, best_params=r.best_params, meta=np.array(meta), history=np.array(hist))
-    with atomic_path(_stage_path(out, r.stage)) as tmp:
-        tmp.write_bytes(buf.getvalue())
-
-
-def load_stage(out: Path, k: int) -> StageResult | None:
-    p = _stage_path(out, k)
-    if not p.exists():
-        return None
-    with np.load(p) as z:
-        meta = json.loads(str(z["meta"]))
-        hist = json.loads(str(z["history"]))
-        params = z["best_params"].copy()
-    return StageResult(best_params=params, history=hist, **meta)
-
-
-def check_resume(out: Path, mode: str, cfg: CTOConfig, extra: dict | None = None) -> None:
-    """Refuse to resume into a folder that holds a run with other settings."""
-    from bench.io import atomic_write_json, read_json
-
-    p = out / "settings.json"
-    want = {"mode": mode, **cfg.settings(), **(extra or {})}
-    if p.exists():
-        have = read_json(p)
-        if have != want:
-            diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
-            raise UserError(f"{out} holds a {have.get('mode')} run with other settings ({', '.join(diff)}); "
-                            f"use another --out or the same settings to resume")
-    else:
-        atomic_write_json(p, want)
 
 
 # ------------------------------------------------------------------ runs
@@ -364,6 +323,10 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
     for k, h in enumerate(cfg.heights()):
         if inits is not None:
             mean, sigma = inits[k], cfg.sigma_warm
+        elif cfg.starts and k == 0:  # running starts: stage 0 from the policy's own actions
+            from bench.cto.running import fitted_mean
+
+            mean = fitted_mean(cfg, k, h)
         r = load_stage(out, k)
         if r is not None:
             log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "

@@ -45,6 +45,12 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
     base = env.unwrapped
     for k, r in enumerate(results):
         ev = Evaluator(cfg.task, r.height, cfg.x, par, 1, cfg.env_version)
+        start = None
+        if cfg.starts:  # running starts (bench.cto.running): the stage's nominal harvested state
+            from bench.cto.running import nominal_start
+
+            start = nominal_start(cfg, r.height)
+            ev.ro.initial_state = start[:2]
         try:
             f, res = ev(r.best_params[None])
         finally:
@@ -53,6 +59,10 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
         acts = knots_to_actions(r.best_params, par)[:L]
         opts = {"height": float(r.height), "x": float(cfg.x)}
         obs0, _ = env.reset(seed=RESET_SEED, options=opts)
+        if start is not None:
+            from bench.cto.harvest import restore
+
+            obs0 = restore(env, start[0], start[1], start[2], r.height, cfg.x, start[3])
         obs, qpos, qvel, rew, succ_steps, upz = [obs0], [base.data.qpos.copy()], [base.data.qvel.copy()], [], [], []
         for t in range(L):
             o, rwd, term, trunc, info = env.step(acts[t])
@@ -63,8 +73,9 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
         qpos = np.array(qpos)
         if qpos.shape != res.qpos[0, : L + 1].shape or not np.array_equal(qpos, res.qpos[0, : L + 1]):
             raise RuntimeError(f"stage {k}: env.step replay differs from the rollout (bit identity broken)")
-        chk = replay_actions(env, acts, seed=RESET_SEED, options=opts)
-        assert chk["is_success"] == bool(res.is_success[0])
+        if start is None:
+            chk = replay_actions(env, acts, seed=RESET_SEED, options=opts)
+            assert chk["is_success"] == bool(res.is_success[0])
         A["qpos"][k, : L + 1] = qpos
         A["qvel"][k, : L + 1] = np.array(qvel)
         A["obs"][k, : L + 1] = np.array(obs)
@@ -89,9 +100,10 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
            "objective": OBJECTIVE_TEXT}
     if cfg.robust:
         from bench.cto.robust import add_robustness
+        from bench.cto.running import add_harvest_robustness
 
         man["objective"] = ROBUST_OBJECTIVE_TEXT
-        add_robustness(cfg, results, man, A)
+        (add_harvest_robustness if cfg.starts else add_robustness)(cfg, results, man, A)
     save_buffer(path_npz, man, A)
     return man
 
