@@ -14,7 +14,7 @@ the same distance ahead. From each state the policy's own next ``horizon`` actio
 in the harvest frame) are stored too, with their outcome.
 
 Per stage height the states are split by reset seed into disjoint sets: one **nominal** start
-(whose trajectory a buffer stores: the first of 20 episodes whose closed-loop continuation
+(whose trajectory a buffer stores: the first of 50 episodes whose closed-loop continuation
 succeeds and stays up, so stage 0's fit starts from a jump the policy made), ``opt`` (CMA-ES draws its K starts per generation from it),
 ``select`` (fixed: picks the stored solution) and ``val`` (seen by nothing in the optimisation).
 Episodes that end before reaching ``d`` are skipped (counted in the manifest).
@@ -42,7 +42,7 @@ from bench.errors import UserError
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 SETS = ("nominal", "opt", "select", "val")
-NOMINAL_TRIES = 20
+NOMINAL_TRIES = 50
 ARRAYS = ("state", "warmstart", "prev_action", "sensordata", "obs", "policy_actions", "policy_length", "policy_success",
           "policy_terminated", "distance", "speed", "reset_seed", "step")
 

@@ -154,11 +154,17 @@ def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -
 
 def harvest_table(buf, harvest, which: str = "val", workers: int = 1):
     """Per stage: success of the stored plan from the harvest's ``which`` starts at the stage's
-    height, beside the policy's own closed-loop success from the same starts."""
+    height, beside the baselines from the same starts: the policy closed loop (its own rollout),
+    each start's own next policy actions replayed open loop (``own_open_loop_rate``: differs from
+    closed loop only by the frame translation's rounding), the nominal start's policy actions open
+    loop (``nominal_policy_rate``) and the keyframes fitted to them (``fit_rate``, stage 0's initial mean)."""
     import pandas as pd
 
+    from bench.cto.trajectory import Parametrisation
     from envs.laikago import OpenLoopRollout
 
+    pp = buf.manifest["parametrisation"]
+    par = Parametrisation(pp["horizon_steps"], pp["knot_steps"], pp.get("gait", "symmetric"))
     env = buf.make_env()
     rows = []
     try:
@@ -166,12 +172,20 @@ def harvest_table(buf, harvest, which: str = "val", workers: int = 1):
             st = buf.manifest["stages"][k]
             hk = harvest.stage_of(float(buf.heights[k]))
             env.reset(seed=buf.manifest["reset_seed"], options=st["reset_options"])
-            idx = harvest.indices(which)
+            idx, starts, A = harvest.indices(which), harvest.starts(hk, which), harvest.arrays
+            i0 = int(harvest.indices("nominal")[0])
+            nominal = A["policy_actions"][hk, i0, : int(A["policy_length"][hk, i0])]
             with OpenLoopRollout(env, nthread=workers) as ro:
-                s = success_from_starts(ro, env.unwrapped.current_task, buf.plan(k), harvest.starts(hk, which))
+                task = env.unwrapped.current_task
+                rate = lambda acts, sts=starts: float(success_from_starts(ro, task, acts, sts).mean())  # noqa: E731
+                s = success_from_starts(ro, task, buf.plan(k), starts)
+                own = np.mean([rate(A["policy_actions"][hk, i, : int(A["policy_length"][hk, i])], [harvest.start(hk, i)])
+                               for i in idx])
+                base = {"own_open_loop_rate": float(own), "nominal_policy_rate": rate(nominal),
+                        "fit_rate": rate(knots_to_actions(fit_keyframes(nominal, par)[0], par))}
             rows.append({"task": buf.task, "stage": k, "height": float(buf.heights[k]), "starts": which,
                          "trials": len(s), "successes": int(s.sum()), "success_rate": float(s.mean()),
-                         "policy_closed_loop_rate": float(harvest.arrays["policy_success"][hk, idx].mean()),
+                         "policy_closed_loop_rate": float(A["policy_success"][hk, idx].mean()), **base,
                          "nominal_success": bool(buf.arrays["is_success"][k])})
     finally:
         env.close()
@@ -220,12 +234,15 @@ def main(argv: list[str] | None = None) -> int:
         "versions": package_versions(), "git_commit": git_commit(), "measured": now_iso(), "command": command_line()})
     lines = [f"# Success from harvested running starts: {buf.task} ({a.buffer.as_posix()}, {buf.env_id})", "",
              f"Open-loop replay of each stage's plan from states harvested {h.manifest['d']:g} m before the block "
-             f"(`{a.starts.as_posix()}`); the policy's closed-loop rate from the same starts beside it.", "",
-             "| stage | height (m) | starts | successes / trials | rate | 95 % interval | >= 0.80 | policy closed loop |",
-             "|---|---|---|---|---|---|---|---|"]
+             f"(`{a.starts.as_posix()}`), beside the policy's rates from the same starts (closed loop; each start's "
+             "own next actions open loop; the nominal start's policy actions open loop; the keyframes fitted to those, "
+             "stage 0's initial mean).", "",
+             "| stage | height (m) | starts | successes / trials | rate | 95 % interval | >= 0.80 | policy closed loop "
+             "| own actions open loop | nominal's policy actions | fitted initial mean |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.stage} | {r.height:.2f} | {r.starts} | {r.successes} / {r.trials} | {r.success_rate:.2f} | "
-              f"{r.lower:.2f}-{r.upper:.2f} | {'yes' if r.meets_target else 'no'} | {r.policy_closed_loop_rate:.2f} |"
-              for r in df.itertuples()]
+              f"{r.lower:.2f}-{r.upper:.2f} | {'yes' if r.meets_target else 'no'} | {r.policy_closed_loop_rate:.2f} "
+              f"| {r.own_open_loop_rate:.2f} | {r.nominal_policy_rate:.2f} | {r.fit_rate:.2f} |" for r in df.itertuples()]
     atomic_write_text(stem.with_suffix(".md"), "\n".join(lines) + "\n")
     print(stem.with_suffix(".md").read_text())
     return 0
