@@ -73,6 +73,9 @@ def add_parser(subparsers) -> None:
     v2.add_argument("--starts", default=None, metavar="HARVEST",
                     help="running starts harvested from a policy (python -m bench.cto.harvest) instead of perturbed "
                          "standing starts; stage 0 starts from keyframes fitted to the policy's actions (bench/cto/running.py)")
+    v2.add_argument("--start-base", default="fit", choices=("fit", "policy"),
+                    help="with --starts: keyframes fitted to the policy's actions (fit, default) or added to the "
+                         "nominal start's own policy actions (policy)")
     v2.add_argument("--robustness", type=Path, default=None, metavar="BUFFER",
                     help="perturbation table of a buffer (schema 1 or 2): per stage the success rate of its "
                          "stored actions from --trials perturbed starts; writes <reports>/<task>_robustness.{csv,md,json}")
@@ -82,7 +85,7 @@ def add_parser(subparsers) -> None:
 
 V2_DEFAULTS = {"env_version": "v0", "gait": "symmetric", "perturbations": 0, "joint_noise": 0.02,
                "speed_noise": 0.3, "target": 0.8, "val_trials": 32, "select_trials": 24, "init": None,
-               "starts": None}
+               "starts": None, "start_base": "fit"}
 
 
 def _task(name: str) -> str:

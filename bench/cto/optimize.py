@@ -79,6 +79,7 @@ class CTOConfig:
     select_trials: int = 24
     init: str | None = None  # a buffer whose stage-k keyframes start stage k (sigma_warm), e.g. v0's
     starts: str | None = None  # a harvest folder (bench.cto.harvest): running starts instead of perturbed standing
+    start_base: str = "fit"  # with starts: "fit" (keyframes fitted to the policy) or "policy" (keyframes added to its actions)
 
     @property
     def par(self) -> Parametrisation:
@@ -112,6 +113,8 @@ class CTOConfig:
         for name in ("joint_noise", "speed_noise"):
             if not (0 <= getattr(self, name) < float("inf")):
                 raise UserError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {getattr(self, name)}")
+        if self.start_base not in ("fit", "policy") or (self.start_base == "policy" and not self.starts):
+            raise UserError(f"--start-base must be fit or policy, and policy needs --starts; got '{self.start_base}'")
         if self.starts is not None and self.perturbations < 1:
             raise UserError("--starts needs --perturbations K >= 1 (the K harvested starts of each generation)")
         if not (0 < self.target <= 1):
@@ -143,7 +146,7 @@ class CTOConfig:
         d.pop("workers")
         v0 = CTOConfig()
         for k in ("env_version", "gait", "perturbations", "joint_noise", "speed_noise", "target", "val_trials",
-                  "select_trials", "init", "starts"):
+                  "select_trials", "init", "starts", "start_base"):
             if not self.robust and d[k] == getattr(v0, k):
                 d.pop(k)
         return d
@@ -194,9 +197,15 @@ class Evaluator:
         self.par = par
         self.ro = OpenLoopRollout(self.env, nthread=workers)
         self.evaluations = 0
+        self.base = None  # (T, 12) actions the keyframes are added to (bench cto --start-base policy)
+
+    def actions(self, xs: np.ndarray) -> np.ndarray:
+        """The env actions of keyframe vector(s) ``xs`` (added to ``base`` and clipped, if set)."""
+        a = knots_to_actions(np.asarray(xs), self.par)
+        return a if self.base is None else np.clip(a + self.base, -1.0, 1.0)
 
     def rollout(self, xs: np.ndarray):
-        acts = knots_to_actions(np.asarray(xs), self.par)
+        acts = self.actions(xs)
         return self.ro.run(acts, tasks=[self.task] * len(acts))
 
     def __call__(self, xs: np.ndarray):
@@ -326,7 +335,7 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
         elif cfg.starts and k == 0:  # running starts: stage 0 from the policy's own actions
             from bench.cto.running import fitted_mean
 
-            mean = fitted_mean(cfg, k, h)
+            mean = fitted_mean(cfg, k, h) if cfg.start_base == "fit" else np.zeros(cfg.par.dim)
         r = load_stage(out, k)
         if r is not None:
             log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "

@@ -142,7 +142,7 @@ class RobustEvaluator(Evaluator):
         self.starts = start_states(self.env, self.pert, self.opts)
 
     def __call__(self, xs: np.ndarray):
-        acts = knots_to_actions(np.asarray(xs), self.par)
+        acts = self.actions(xs)
         tasks = [self.task] * len(acts)
         fs, ss = [], []
         for st in self.starts:
@@ -157,7 +157,7 @@ class RobustEvaluator(Evaluator):
         """(score, rate on the selection starts or None): lower score = better stored solution."""
         if self.select_starts is None:
             return f, None
-        acts = knots_to_actions(np.asarray(x), self.par)
+        acts = self.actions(x)
         if not res.is_success[i] or not success_from_starts(self.ro, self.task, acts, [self.ro.initial_state])[0]:
             return f + 1e4, None  # not measured (the stored trajectory must succeed from the nominal start)
         rate = float(success_from_starts(self.ro, self.task, acts, self.select_starts).mean())

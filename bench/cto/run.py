@@ -18,7 +18,7 @@ import numpy as np
 
 from bench.cto.optimize import (ENV_KWARGS, RESET_SEED, CTOConfig, Evaluator, StageResult, make_env,
                                 run_curriculum, run_vanilla)
-from bench.cto.trajectory import SUCCESS_BONUS, TERMINATION_PENALTY, knots_to_actions
+from bench.cto.trajectory import SUCCESS_BONUS, TERMINATION_PENALTY
 
 OBJECTIVE_TEXT = (f"minimise -(return + {SUCCESS_BONUS:g} * success - {TERMINATION_PENALTY:g} * "
                   f"terminated_before_success); return = sum of the env's task reward")
@@ -49,14 +49,16 @@ def build_buffer(cfg: CTOConfig, results: list[StageResult], path_npz: Path) -> 
         if cfg.starts:  # running starts (bench.cto.running): the stage's nominal harvested state
             from bench.cto.running import nominal_start
 
+            from bench.cto.running import base_actions
+
             start = nominal_start(cfg, r.height)
-            ev.ro.initial_state = start[:2]
+            ev.ro.initial_state, ev.base = start[:2], base_actions(cfg, r.height)
         try:
             f, res = ev(r.best_params[None])
         finally:
             ev.close()
         L = int(res.length[0])
-        acts = knots_to_actions(r.best_params, par)[:L]
+        acts = ev.actions(r.best_params)[:L]
         opts = {"height": float(r.height), "x": float(cfg.x)}
         obs0, _ = env.reset(seed=RESET_SEED, options=opts)
         if start is not None:

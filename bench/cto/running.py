@@ -13,7 +13,10 @@ The robust objective of :mod:`bench.cto.robust` with its starts taken from a har
 * **initial mean** of stage 0 (:func:`fitted_mean`): keyframes fitted by least squares to the
   policy's own next actions from the nominal start (for ``gait="phase"`` the left-leg delay is
   chosen on a grid, the knots by ``numpy.linalg.lstsq`` at each delay), so generation 0 moves like
-  the policy; later stages warm-start from the previous stage's best, as CTO does.
+  the policy; later stages warm-start from the previous stage's best, as CTO does. The policy's
+  actions change every 30 ms step and a 0.15 s keyframe fit leaves an RMS error of ~0.5 (their own
+  RMS is ~0.6), so ``--start-base policy`` instead adds the keyframes to the nominal start's own
+  next policy actions (:func:`base_actions`; initial mean 0: generation 0 *is* the policy's jump).
 
 The buffer (schema 3) stores each stage's nominal start (``start_state``, ``start_warmstart``,
 ``start_prev_action``, ``start_sensordata``), so a replay through ``env.step`` restores it first
@@ -60,6 +63,19 @@ def nominal_start(cfg, height: float) -> tuple:
     return tuple(h.arrays[n][k, i].copy() for n in ("state", "warmstart", "prev_action", "sensordata"))
 
 
+def base_actions(cfg, height: float) -> np.ndarray | None:
+    """``--start-base policy``: the nominal start's next policy actions over the horizon (zeros after
+    their end), which the keyframes are added to; None for ``fit``."""
+    if cfg.start_base != "policy":
+        return None
+    h = load_for(cfg)
+    k, i = h.stage_of(height), int(h.indices("nominal")[0])
+    L = min(int(h.arrays["policy_length"][k, i]), cfg.horizon_steps)
+    base = np.zeros((cfg.horizon_steps, 12))
+    base[:L] = h.arrays["policy_actions"][k, i, :L]
+    return base
+
+
 class HarvestEvaluator(RobustEvaluator):
     """:class:`RobustEvaluator` whose starts are harvested running states (module docstring)."""
 
@@ -73,6 +89,7 @@ class HarvestEvaluator(RobustEvaluator):
         self.opts = {"height": float(height), "x": float(cfg.x)}
         self.target = float(cfg.target)
         self.ro.initial_state = self.harvest.start(self.hk, int(self.harvest.indices("nominal")[0]))
+        self.base = base_actions(cfg, height)
         self.pool = self.harvest.indices("opt")
         self.set_generation(0)
         self.select_starts = self.harvest.starts(self.hk, "select")
@@ -114,6 +131,11 @@ def fitted_mean(cfg, k: int, height: float, log=print) -> np.ndarray:
     return x
 
 
+def _plan(cfg, r) -> np.ndarray:
+    a, base = knots_to_actions(r.best_params, cfg.par), base_actions(cfg, r.height)
+    return a if base is None else np.clip(a + base, -1.0, 1.0)
+
+
 def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -> None:
     """Schema 3: each stage's plan, its nominal start, and its success rate from the harvest's
     select and val starts, in the buffer arrays and manifest."""
@@ -122,7 +144,7 @@ def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -
     h = load_for(cfg)
     M = len(results)
     A.update(robust_objective=np.zeros(M), robust_rate=np.zeros(M), val_rate=np.zeros(M),
-             plan=np.stack([knots_to_actions(r.best_params, cfg.par) for r in results]))
+             plan=np.stack([_plan(cfg, r) for r in results]))
     for n in START_ARRAYS:
         A[n] = np.stack([nominal_start(cfg, r.height)[START_ARRAYS.index(n)] for r in results])
     from bench.cto.optimize import make_env
@@ -146,7 +168,7 @@ def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -
     man["robustness"] = {
         "starts": "harvested running states (bench.cto.harvest)", "harvest": Path(cfg.starts).as_posix(),
         "harvest_npz_sha256": hm["npz_sha256"], "harvest_run": hm.get("run"), "d_m": hm["d"],
-        "sets": hm["sets"], "perturbations": cfg.perturbations, "select_trials": len(h.indices("select")),
+        "sets": hm["sets"], "start_base": cfg.start_base, "perturbations": cfg.perturbations, "select_trials": len(h.indices("select")),
         "val_trials": len(h.indices("val")), "target": cfg.target,
         "stored_starts": "start_* = each stage's nominal start; robust_rate / val_rate = success from the select / val sets",
         "seeds": "stage k generation g: K opt starts drawn by numpy default_rng([seed, k, 1, g])", "seed": cfg.seed}

@@ -91,18 +91,28 @@ def test_harvest_files(harvested):
 
 
 @pytest.mark.slow  # the harvest fixture rolls out the policy (~5 s)
-def test_cto_from_harvested_starts(harvested, tmp_path):
+@pytest.mark.parametrize("base", ["fit", "policy"])
+def test_cto_from_harvested_starts(harvested, tmp_path, base):
     """bench cto --starts: a schema-3 buffer whose stages replay through env.step from their stored
-    start, with the rates on the harvest's select / val sets; the table recomputes the val counts."""
+    start, with the rates on the harvest's select / val sets; the table recomputes the val counts.
+    --start-base policy: the plan is the nominal start's policy actions plus the keyframes."""
     from bench.cto.buffer import load_buffer
+    from bench.cto.harvest import load
 
     out = tmp_path / "cto"
     args = ["cto", "--task", "jump_up", "--env-version", "v1", "--stages", "2", "--max-height", "0.05",
             "--horizon-steps", "12", "--iterations", "1", "--popsize", "4", "--workers", "1", "--gait", "phase",
-            "--perturbations", "2", "--starts", str(harvested), "--no-vanilla", "--quiet", "--out", str(out)]
+            "--perturbations", "2", "--starts", str(harvested), "--start-base", base, "--no-vanilla", "--quiet",
+            "--out", str(out)]
     assert main(args) == 0
     buf = load_buffer(out / "curricular")
-    assert buf.schema == 3 and buf.manifest["robustness"]["starts"].startswith("harvested")
+    assert buf.schema == 3 and buf.manifest["robustness"]["start_base"] == base
+    h = load(harvested)
+    for k in range(len(buf)):
+        plan = knots_to_actions(buf.arrays["params"][k], Parametrisation(12, 5, "phase"))
+        if base == "policy":
+            plan = np.clip(plan + h.arrays["policy_actions"][k, 0], -1, 1)
+        assert np.array_equal(buf.plan(k), plan)
     for k in range(len(buf)):
         rep = buf.replay(k)
         assert rep["states_match"], rep["max_state_error"]
