@@ -1,4 +1,4 @@
-"""Stage checkpoints and the resume check of ``bench cto`` (split out of :mod:`bench.cto.optimize`).
+"""A stage's result, its checkpoints and the resume check of ``bench cto`` (split out of :mod:`bench.cto.optimize`).
 
 Each finished stage is ``stages/stage_KK.npz`` (atomic); ``settings.json`` holds the settings a
 resume must match; ``stages/stage_KK.partial.pkl`` is a stage's mid-run optimiser state.
@@ -8,11 +8,31 @@ from __future__ import annotations
 
 import io
 import json
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from bench.errors import UserError
+
+
+@dataclass
+class StageResult:
+    stage: int
+    height: float
+    best_params: np.ndarray
+    best_objective: float
+    is_success: bool
+    first_success_iteration: int | None
+    iterations: int
+    evaluations: int
+    wall_s: float
+    final_sigma: float
+    history: list[dict] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if k not in ("best_params", "history")}
+        return d
 
 
 def _stage_path(out: Path, k: int) -> Path:
@@ -35,9 +55,7 @@ def save_stage(out: Path, r) -> None:
 
 
 def load_stage(out: Path, k: int):
-    """Stage k's checkpoint as a :class:`bench.cto.optimize.StageResult`, or None."""
-    from bench.cto.optimize import StageResult
-
+    """Stage k's checkpoint as a :class:`StageResult`, or None."""
     p = _stage_path(out, k)
     if not p.exists():
         return None

@@ -205,6 +205,11 @@ def harvest(run, heights, n_opt: int, n_select: int, n_val: int, d: float = 1.0,
     return Harvest(man, arrays)
 
 
+def stage_heights(stages: int, max_height: float) -> list[float]:
+    """The heights of ``bench cto --stages M --max-height H`` (as :meth:`CTOConfig.heights`)."""
+    return [float(max_height)] if stages == 1 else [round(float(h), 6) for h in np.linspace(0.0, max_height, stages)]
+
+
 def env_task(env_id: str) -> str:
     return {"LaikagoJumpUp": "jump_up", "LaikagoHurdle": "hurdle"}[env_id.split("-")[0]]
 
@@ -243,8 +248,7 @@ def load(path: Path | str) -> Harvest:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from bench.cto.optimize import CTOConfig
-    from bench.ctorl.tracking import load as load_run
+    from bench.evaluate import load_run
     from bench.io import ensure_writable_dir
 
     ap = argparse.ArgumentParser(prog="python -m bench.cto.harvest", description=__doc__.split("\n\n")[0])
@@ -266,13 +270,16 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"--d must be in [0.05, {a.x_far:g}] m (the block is {0.5 + a.x_far:g} m ahead), got {a.d}")
         if min(a.opt, a.select, a.val, a.horizon) < 1:
             raise UserError("--opt, --select, --val and --horizon must be >= 1")
-        heights = a.heights or CTOConfig(stages=a.stages, max_height=a.max_height).heights()
+        heights = a.heights or stage_heights(a.stages, a.max_height)
         if not all(0.0 <= h <= 0.4 for h in heights):
             raise UserError(f"--heights must be in [0, 0.4] m, got {heights}")
         if not (a.run / "model.zip").is_file():
             raise UserError(f"'{a.run}' has no final model.zip; pass a finished run folder")
         ensure_writable_dir(a.out)
-        run = load_run(a.run, checkpoint=False)
+        try:
+            run = load_run(a.run)
+        except ValueError as exc:
+            raise UserError(f"run '{a.run}' cannot be loaded: {exc}") from None
         h = harvest(run, heights, a.opt, a.select, a.val, a.d, a.x_far, a.horizon, a.seed)
     except UserError as exc:
         print(f"error: {exc}", file=__import__("sys").stderr)

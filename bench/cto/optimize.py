@@ -36,21 +36,19 @@ result as an uninterrupted one.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from bench.cto.checkpoint import _partial_path, _stage_path, check_resume, load_stage, save_stage  # noqa: F401
-from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
+from bench.cto.checkpoint import (StageResult, _partial_path, _stage_path, check_resume, load_stage,  # noqa: F401
+                                  save_stage)
+from bench.cto.evaluator import (ENV_IDS, ENV_KWARGS, ENV_VERSIONS, RESET_SEED, TASK_HEIGHT_RANGE,  # noqa: F401
+                                 Evaluator, env_id_for, make_env)
+from bench.cto.trajectory import Parametrisation
 from bench.errors import UserError
 
-ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
-ENV_VERSIONS = ("v0", "v1")  # envs/__init__.py: v1 = 5 ms physics (its own buffers)
-TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
-RESET_SEED = 0
-ENV_KWARGS = {"reset_noise_scale": 0.0}
 
 
 @dataclass
@@ -94,9 +92,9 @@ class CTOConfig:
         return self.perturbations > 0
 
     def heights(self) -> list[float]:
-        if self.stages == 1:
-            return [float(self.max_height)]
-        return [round(float(h), 6) for h in np.linspace(0.0, self.max_height, self.stages)]
+        from bench.cto.harvest import stage_heights
+
+        return stage_heights(self.stages, self.max_height)
 
     def validate(self) -> None:
         from bench.cto.trajectory import GAITS
@@ -150,72 +148,6 @@ class CTOConfig:
             if not self.robust and d[k] == getattr(v0, k):
                 d.pop(k)
         return d
-
-
-@dataclass
-class StageResult:
-    stage: int
-    height: float
-    best_params: np.ndarray
-    best_objective: float
-    is_success: bool
-    first_success_iteration: int | None
-    iterations: int
-    evaluations: int
-    wall_s: float
-    final_sigma: float
-    history: list[dict] = field(default_factory=list)
-
-    def summary(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k not in ("best_params", "history")}
-        return d
-
-
-def env_id_for(task: str, version: str = "v0") -> str:
-    """The Gymnasium id of ``task`` at env ``version`` (``LaikagoHurdle-v1``)."""
-    return ENV_IDS[task][: -len("v0")] + version
-
-
-def make_env(task: str, version: str = "v0", **extra):
-    import gymnasium as gym
-
-    import envs  # noqa: F401  (registers the ids)
-
-    return gym.make(env_id_for(task, version), **ENV_KWARGS, **extra)
-
-
-class Evaluator:
-    """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
-
-    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int,
-                 version: str = "v0"):
-        from envs.laikago import OpenLoopRollout
-
-        self.env = make_env(task, version)
-        self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
-        self.task = self.env.unwrapped.current_task
-        self.par = par
-        self.ro = OpenLoopRollout(self.env, nthread=workers)
-        self.evaluations = 0
-        self.base = None  # (T, 12) actions the keyframes are added to (bench cto --start-base policy)
-
-    def actions(self, xs: np.ndarray) -> np.ndarray:
-        """The env actions of keyframe vector(s) ``xs`` (added to ``base`` and clipped, if set)."""
-        a = knots_to_actions(np.asarray(xs), self.par)
-        return a if self.base is None else np.clip(a + self.base, -1.0, 1.0)
-
-    def rollout(self, xs: np.ndarray):
-        acts = self.actions(xs)
-        return self.ro.run(acts, tasks=[self.task] * len(acts))
-
-    def __call__(self, xs: np.ndarray):
-        res = self.rollout(xs)
-        self.evaluations += len(xs)
-        return objective(res), res
-
-    def close(self):
-        self.ro.close()
-        self.env.close()
 
 
 def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, stage: int, seed: int,

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench.cto.optimize import RESET_SEED, Evaluator
+from bench.cto.evaluator import RESET_SEED, Evaluator
 from bench.cto.trajectory import knots_to_actions, objective
 
 JOINT_NOISE = 0.02  # rad, uniform, on every joint angle (the env's training reset noise)

@@ -80,7 +80,7 @@ class HarvestEvaluator(RobustEvaluator):
     """:class:`RobustEvaluator` whose starts are harvested running states (module docstring)."""
 
     def __init__(self, cfg, k: int, height: float):
-        from bench.cto.optimize import Evaluator
+        from bench.cto.evaluator import Evaluator
 
         self.harvest = load_for(cfg)
         self.hk = self.harvest.stage_of(height)
@@ -147,7 +147,7 @@ def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -
              plan=np.stack([_plan(cfg, r) for r in results]))
     for n in START_ARRAYS:
         A[n] = np.stack([nominal_start(cfg, r.height)[START_ARRAYS.index(n)] for r in results])
-    from bench.cto.optimize import make_env
+    from bench.cto.evaluator import make_env
 
     env = make_env(cfg.task, cfg.env_version)
     try:

@@ -15,9 +15,9 @@ PPO = ROOT / "results/cto-rl-v2/pilot-ppo-aids/LaikagoJumpUp-v1/ppo/seed0"
 
 @pytest.fixture(scope="module")
 def policy():
-    from bench.ctorl.tracking import load
+    from bench.evaluate import load_run
 
-    return load(PPO, checkpoint=False)
+    return load_run(PPO)
 
 
 def _env():
@@ -143,3 +143,22 @@ def test_starts_errors(harvested, tmp_path, capsys):
 
     assert harvest_main(["--run", str(tmp_path), "--heights", "0", "--out", str(tmp_path / "q")]) == 2
     assert "no final model.zip" in capsys.readouterr().err and not (tmp_path / "q").exists()
+
+
+def test_committed_gate_buffer_replays_and_feeds_the_v2_wrapper():
+    """The committed schema-3 gate buffer replays bit for bit from its stored running start, and the
+    v2 imitation wrapper's reference starts there: 1 m before the block, at the harvested speed."""
+    from bench.cto.buffer import load_buffer
+    from bench.cto.harvest import load
+    from bench.ctorl.imitation_v2 import ImitationV2, ImitationV2Params
+    from bench.registry import get_env
+
+    gate = ROOT / "results/cto-v2h/jump_up/gate-0.25"
+    buf, h = load_buffer(gate / "policy-200/curricular"), load(gate / "harvest")
+    rep = buf.replay(0)
+    assert rep["states_match"] and buf.schema == 3
+    env = ImitationV2(get_env("LaikagoJumpUp-v1").make(), buf, ImitationV2Params(rsi=False), training=False)
+    env.reset(seed=0, options={"height": 0.25, "x": 3.0})
+    assert env.ref.pos[0, 0] == pytest.approx(-h.arrays["distance"][0, 0], abs=1e-12)
+    assert env.ref.vel[0, 0] == pytest.approx(h.arrays["speed"][0, 0], abs=1e-12) and env.ref.vel[0, 0] > 1.5
+    assert env.clock == -1  # standing 3.5 m away: not yet handed over
