@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     try:
-        if not (0.05 <= a.d <= 0.5 + a.x_far - 0.5):
+        if not (0.05 <= a.d <= a.x_far):
             raise UserError(f"--d must be in [0.05, {a.x_far:g}] m (the block is {0.5 + a.x_far:g} m ahead), got {a.d}")
         if min(a.opt, a.select, a.val, a.horizon) < 1:
             raise UserError("--opt, --select, --val and --horizon must be >= 1")
