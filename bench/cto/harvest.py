@@ -15,7 +15,8 @@ in the harvest frame) are stored too, with their outcome.
 
 Per stage height the states are split by reset seed into disjoint sets: one **nominal** start
 (whose trajectory a buffer stores: the first of 50 episodes whose closed-loop continuation
-succeeds and stays up, so stage 0's fit starts from a jump the policy made), ``opt`` (CMA-ES draws its K starts per generation from it),
+succeeds and stays up, so stage 0's fit starts from a jump the policy made), ``opt`` (CMA-ES
+draws its K starts per generation from it),
 ``select`` (fixed: picks the stored solution) and ``val`` (seen by nothing in the optimisation).
 Episodes that end before reaching ``d`` are skipped (counted in the manifest).
 
@@ -39,10 +40,12 @@ import mujoco
 import numpy as np
 
 from bench.errors import UserError
+from envs.laikago import BLOCK_GAP
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 SETS = ("nominal", "opt", "select", "val")
 NOMINAL_TRIES = 50
+MAX_STARTS = 240  # opt + select + val per height: up to 20 episodes each, seeds below the nominal's (+5000)
 ARRAYS = ("state", "warmstart", "prev_action", "sensordata", "obs", "policy_actions", "policy_length", "policy_success",
           "policy_terminated", "distance", "speed", "reset_seed", "step")
 
@@ -119,9 +122,10 @@ def harvest_one(run, env, height: float, seed: int, d: float, x_far: float, hori
     else:
         return None
     state, warm = base.get_physics_state()
-    rec = {"state": shift_state(state, (0.5 + cto_x) - near), "warmstart": warm,
-           "prev_action": base._prev_action.copy(), "sensordata": base.data.sensordata.copy(), "obs": obs.copy(), "distance": near - float(base.data.qpos[0]),
-           "speed": float(base.data.qvel[0]), "reset_seed": int(seed), "step": t}
+    rec = {"state": shift_state(state, (BLOCK_GAP + cto_x) - near), "warmstart": warm,
+           "prev_action": base._prev_action.copy(), "sensordata": base.data.sensordata.copy(), "obs": obs.copy(),
+           "distance": near - float(base.data.qpos[0]), "speed": float(base.data.qvel[0]), "reset_seed": int(seed),
+           "step": t}
     acts = np.zeros((horizon, 12))
     length, succ, term = 0, False, False
     for j in range(horizon):
@@ -196,8 +200,8 @@ def harvest(run, heights, n_opt: int, n_select: int, n_val: int, d: float = 1.0,
            "heights": [float(h) for h in heights], "d": float(d), "x_far": float(x_far), "cto_x": float(cto_x),
            "reset_noise": float(noise), "horizon": int(horizon), "seed": int(seed), "sets": sets,
            "skipped_episodes": skipped, "run_steps": int(getattr(run.model, "num_timesteps", 0)),
-           "frame": f"harvested with the block near face at {0.5 + x_far:g} m, stored translated by "
-                    f"{cto_x - x_far:g} m along x (near face at {0.5 + cto_x:g} m, CTO's frame)",
+           "frame": f"harvested with the block near face at {BLOCK_GAP + x_far:g} m, stored translated by "
+                    f"{cto_x - x_far:g} m along x (near face at {BLOCK_GAP + cto_x:g} m, CTO's frame)",
            "reset_seeds": "stage k, episode i of opt/select/val: seed * 10**6 + k * 10**4 + i (skipped episodes "
                           "consume a seed); nominal: the first of seed * 10**6 + k * 10**4 + 5000 + j, j < "
                           f"{NOMINAL_TRIES}, whose closed-loop continuation succeeds without falling, else the first",
@@ -267,9 +271,12 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         if not (0.05 <= a.d <= a.x_far):
-            raise UserError(f"--d must be in [0.05, {a.x_far:g}] m (the block is {0.5 + a.x_far:g} m ahead), got {a.d}")
-        if min(a.opt, a.select, a.val, a.horizon) < 1:
-            raise UserError("--opt, --select, --val and --horizon must be >= 1")
+            raise UserError(f"--d must be in [0.05, {a.x_far:g}] m (the block is {BLOCK_GAP + a.x_far:g} m ahead), "
+                            f"got {a.d}")
+        if min(a.opt, a.select, a.val, a.horizon) < 1 or a.opt + a.select + a.val > MAX_STARTS:
+            raise UserError(f"--opt, --select, --val and --horizon must be >= 1, with --opt + --select + --val <= "
+                            f"{MAX_STARTS} (their reset seeds must not reach the nominal's), got {a.opt}, {a.select}, "
+                            f"{a.val}, {a.horizon}")
         heights = a.heights or stage_heights(a.stages, a.max_height)
         if not all(0.0 <= h <= 0.4 for h in heights):
             raise UserError(f"--heights must be in [0, 0.4] m, got {heights}")

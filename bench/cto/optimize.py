@@ -77,7 +77,7 @@ class CTOConfig:
     select_trials: int = 24
     init: str | None = None  # a buffer whose stage-k keyframes start stage k (sigma_warm), e.g. v0's
     starts: str | None = None  # a harvest folder (bench.cto.harvest): running starts instead of perturbed standing
-    start_base: str = "fit"  # with starts: "fit" (keyframes fitted to the policy) or "policy" (keyframes added to its actions)
+    start_base: str = "fit"  # with starts: "fit" (keyframes fitted to the policy's actions) or "policy" (added to them)
 
     @property
     def par(self) -> Parametrisation:

@@ -48,7 +48,8 @@ def load_for(cfg):
         raise UserError(f"--starts {cfg.starts} was harvested on {h.manifest['env_id']}, not {cfg.env_id}; "
                         f"pass --task/--env-version of the harvest or harvest again")
     if abs(h.manifest["cto_x"] - cfg.x) > 1e-12:
-        raise UserError(f"--starts {cfg.starts} is in the frame of block x = {h.manifest['cto_x']:g}, not --x {cfg.x:g}")
+        raise UserError(f"--starts {cfg.starts} is in the frame of block x = {h.manifest['cto_x']:g}, "
+                        f"not --x {cfg.x:g}")
     n = len(h.indices("opt"))
     if cfg.perturbations > n:
         raise UserError(f"--perturbations {cfg.perturbations} is more than the {n} opt starts of {cfg.starts}")
@@ -168,9 +169,11 @@ def add_harvest_robustness(cfg, results, man: dict, A: dict, workers: int = 1) -
     man["robustness"] = {
         "starts": "harvested running states (bench.cto.harvest)", "harvest": Path(cfg.starts).as_posix(),
         "harvest_npz_sha256": hm["npz_sha256"], "harvest_run": hm.get("run"), "d_m": hm["d"],
-        "sets": hm["sets"], "start_base": cfg.start_base, "perturbations": cfg.perturbations, "select_trials": len(h.indices("select")),
+        "sets": hm["sets"], "start_base": cfg.start_base, "perturbations": cfg.perturbations,
+        "select_trials": len(h.indices("select")),
         "val_trials": len(h.indices("val")), "target": cfg.target,
-        "stored_starts": "start_* = each stage's nominal start; robust_rate / val_rate = success from the select / val sets",
+        "stored_starts": "start_* = each stage's nominal start; robust_rate / val_rate = success from the select / "
+                         "val sets",
         "seeds": "stage k generation g: K opt starts drawn by numpy default_rng([seed, k, 1, g])", "seed": cfg.seed}
 
 
@@ -201,8 +204,8 @@ def harvest_table(buf, harvest, which: str = "val", workers: int = 1):
                 task = env.unwrapped.current_task
                 rate = lambda acts, sts=starts: float(success_from_starts(ro, task, acts, sts).mean())  # noqa: E731
                 s = success_from_starts(ro, task, buf.plan(k), starts)
-                own = np.mean([rate(A["policy_actions"][hk, i, : int(A["policy_length"][hk, i])], [harvest.start(hk, i)])
-                               for i in idx])
+                own = np.mean([rate(A["policy_actions"][hk, i, : int(A["policy_length"][hk, i])],
+                                    [harvest.start(hk, i)]) for i in idx])
                 base = {"own_open_loop_rate": float(own), "nominal_policy_rate": rate(nominal),
                         "fit_rate": rate(knots_to_actions(fit_keyframes(nominal, par)[0], par))}
             rows.append({"task": buf.task, "stage": k, "height": float(buf.heights[k]), "starts": which,
@@ -236,7 +239,8 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"buffer {a.buffer} is for {buf.env_id}, harvest {a.starts} for {h.manifest['env_id']}")
         for x in buf.arrays["x"]:
             if abs(float(x) - h.manifest["cto_x"]) > 1e-12:
-                raise UserError(f"buffer {a.buffer} has block x {float(x):g}, harvest {a.starts} x {h.manifest['cto_x']:g}")
+                raise UserError(f"buffer {a.buffer} has block x {float(x):g}, harvest {a.starts} x "
+                                f"{h.manifest['cto_x']:g}")
         [h.stage_of(float(z)) for z in buf.heights]
         ensure_writable_dir(a.reports, "--reports")
     except UserError as exc:
@@ -264,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.stage} | {r.height:.2f} | {r.starts} | {r.successes} / {r.trials} | {r.success_rate:.2f} | "
               f"{r.lower:.2f}-{r.upper:.2f} | {'yes' if r.meets_target else 'no'} | {r.policy_closed_loop_rate:.2f} "
-              f"| {r.own_open_loop_rate:.2f} | {r.nominal_policy_rate:.2f} | {r.fit_rate:.2f} |" for r in df.itertuples()]
+              f"| {r.own_open_loop_rate:.2f} | {r.nominal_policy_rate:.2f} | {r.fit_rate:.2f} |"
+              for r in df.itertuples()]
     atomic_write_text(stem.with_suffix(".md"), "\n".join(lines) + "\n")
     print(stem.with_suffix(".md").read_text())
     return 0

@@ -145,6 +145,8 @@ def test_starts_errors(harvested, tmp_path, capsys):
     assert "no final model.zip" in capsys.readouterr().err and not (tmp_path / "q").exists()
     assert harvest_main(["--run", str(PPO), "--d", "4", "--out", str(tmp_path / "q")]) == 2
     assert "--d must be in [0.05, 3] m" in capsys.readouterr().err and not (tmp_path / "q").exists()
+    assert harvest_main(["--run", str(PPO), "--opt", "200", "--val", "40", "--out", str(tmp_path / "q")]) == 2
+    assert "--opt + --select + --val <= 240" in capsys.readouterr().err and not (tmp_path / "q").exists()
 
 
 def test_committed_gate_buffer_replays_and_feeds_the_v2_wrapper():
