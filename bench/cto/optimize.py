@@ -139,13 +139,14 @@ class CTOConfig:
 
     def settings(self) -> dict:
         """What must match for a resume (workers may differ: results do not depend on it).
-        The v2 fields appear only when they differ from v0's behaviour, so v0 run folders resume."""
+        The v2 fields appear only when they differ from v0's behaviour, so v0 run folders resume; the
+        running-start fields only when set, so robust (v2) run folders written before them resume."""
         d = asdict(self)
         d.pop("workers")
         v0 = CTOConfig()
         for k in ("env_version", "gait", "perturbations", "joint_noise", "speed_noise", "target", "val_trials",
                   "select_trials", "init", "starts", "start_base"):
-            if not self.robust and d[k] == getattr(v0, k):
+            if (not self.robust or k in ("starts", "start_base")) and d[k] == getattr(v0, k):
                 d.pop(k)
         return d
 

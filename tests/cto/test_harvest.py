@@ -166,3 +166,16 @@ def test_committed_gate_buffer_replays_and_feeds_the_v2_wrapper():
     assert env.ref.pos[0, 0] == pytest.approx(-h.arrays["distance"][0, 0], abs=1e-12)
     assert env.ref.vel[0, 0] == pytest.approx(h.arrays["speed"][0, 0], abs=1e-12) and env.ref.vel[0, 0] > 1.5
     assert env.clock == -1  # standing 3.5 m away: not yet handed over
+
+
+def test_robust_runs_written_before_running_starts_still_resume():
+    """The committed pass-3 settings (a robust run without --starts) equal what this code asks for,
+    so an interrupted run of that kind resumes; --starts adds its two keys."""
+    from bench.cto.optimize import CTOConfig
+    from bench.io import read_json
+
+    have = read_json(ROOT / "results/cto-v2/jump_up/pass3/curricular/settings.json")
+    cfg = CTOConfig(**{k: v for k, v in have.items() if k != "mode"})
+    assert {"mode": "curricular", **cfg.settings()} == have
+    s = CTOConfig(perturbations=8, starts="h", start_base="policy").settings()
+    assert s["starts"] == "h" and s["start_base"] == "policy"
