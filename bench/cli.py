@@ -12,14 +12,13 @@ Adding a command = adding one module and one name to ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
-import errno
 import importlib
 import signal
 import sys
 import warnings
 
 from bench import __version__
-from bench.errors import BenchWarning, CommandFailed, UserError
+from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line
 from bench.signals import terminate_as_interrupt
 
 COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion")
@@ -53,10 +52,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.commands = dict(sub.choices)
     return parser
 
-
-#: errors of a full or read-only disk: one line, exit 1 (not bad input, not a bug)
-_DISK_ERRORS = {errno.ENOSPC: "No space left on device", errno.EDQUOT: "Disk quota exceeded",
-                errno.EROFS: "Read-only file system"}
 
 
 def check_budgets(args) -> None:
@@ -98,12 +93,10 @@ def _run(argv: list[str] | None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_status
     except OSError as exc:
-        if exc.errno not in _DISK_ERRORS:
+        line = disk_error_line(exc)
+        if line is None:
             raise
-        where = f" writing '{exc.filename}'" if exc.filename else ""
-        print(f"error: {exc.strerror or _DISK_ERRORS[exc.errno]}{where}; free space or choose another --out, "
-              f"then rerun (files written before are kept)",
-              file=sys.stderr)
+        print(f"error: {line}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as exc:
         terminated = str(exc) == f"signal {signal.SIGTERM.value}"

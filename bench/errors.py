@@ -1,4 +1,10 @@
-"""The one exception type that turns into a clean one-line CLI error."""
+"""The exception types that turn into a clean one-line CLI error, and the one line of a full disk."""
+
+import errno
+
+#: errors of a full or read-only disk: one line, exit 1 (not bad input, not a bug)
+DISK_ERRORS = {errno.ENOSPC: "No space left on device", errno.EDQUOT: "Disk quota exceeded",
+               errno.EROFS: "Read-only file system"}
 
 
 class UserError(Exception):
@@ -20,3 +26,26 @@ class CommandFailed(Exception):
 class BenchWarning(UserWarning):
     """Something the user should know that does not stop the command (e.g. a budget
     that ends before learning starts); ``bench`` prints it as one ``warning:`` line."""
+
+
+def disk_error_line(exc: BaseException) -> str | None:
+    """The one line of a full or read-only disk error (``No space left on device writing 'f'; ...``),
+    as ``bench.cli`` and the workers of ``bench train --seeds`` / ``bench evaluate --workers`` say it;
+    None for any other exception."""
+    if not isinstance(exc, OSError) or exc.errno not in DISK_ERRORS:
+        return None
+    where = f" writing '{exc.filename}'" if exc.filename else ""
+    return (f"{exc.strerror or DISK_ERRORS[exc.errno]}{where}; free space or choose another --out, "
+            f"then rerun (files written before are kept)")
+
+
+def failure_line(exc: BaseException) -> str:
+    """How a worker reports the exception that ended its task, on one line: ``error: <reason>`` for
+    bad input, a command that failed and a full disk (the reasons ``bench`` itself prints),
+    ``<Type>: <message>`` for anything else."""
+    disk = disk_error_line(exc)
+    if disk is not None:
+        return f"error: {disk}"
+    if isinstance(exc, (UserError, CommandFailed)):
+        return "error: " + " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {exc}"

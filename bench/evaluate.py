@@ -33,7 +33,6 @@ beside old aggregates.  The tables themselves are
 from __future__ import annotations
 
 import errno
-import math
 import os
 import sys
 from dataclasses import dataclass, field
@@ -42,9 +41,11 @@ from typing import Any
 
 import numpy as np
 
-from bench.errors import CommandFailed, UserError
+from bench.errors import CommandFailed, UserError, disk_error_line
 from bench.io import ensure_writable_dir, read_json
 from bench.lock import FOLDER_LOCK, exclusive
+from bench.paths import shown_path
+from bench.sweep import MAX_SWEEP_VALUES, check_sweep, parse_sweep  # noqa: F401 - public here too
 from bench.tables import budget_table, staged, write_tables
 
 TEST_SEED_BASE = 1_000_000
@@ -54,7 +55,6 @@ COUNTED_STATUSES = ("complete", "stopped")
 ``complete`` (trained to its budget) and ``stopped`` (ended on purpose by a stop hook, with a
 final model; the report flags it with its steps).  ``running``, ``interrupted`` and
 ``failed`` runs do not count."""
-MAX_SWEEP_VALUES = 1000
 
 
 # ----------------------------------------------------------------------------- runs
@@ -209,79 +209,6 @@ def evaluate_model_dir(run_dir: Path, episodes: int, seed_base: int = TEST_SEED_
     return pd.DataFrame(run_episodes(load_run(run_dir), episodes, seed_base=seed_base))
 
 
-# --------------------------------------------------------------------------- sweeps
-def _sweep_error(text: str, why: str = "") -> UserError:
-    return UserError(f"--sweep must look like height=0:0.4:0.05 (start:stop:step, stop included) or "
-                     f"height=0.1,0.2{why}, got '{text}'")
-
-
-def parse_sweep(text: str | None) -> tuple[str, list[float]] | None:
-    """``height=0:0.4:0.05`` -> ("height", [0, 0.05, ..., 0.4]); ``x=1,2,5`` -> ("x", [1, 2, 5]).
-
-    Finite values only, at most :data:`MAX_SWEEP_VALUES` of them (counted before any is built).
-    """
-    if not text:
-        return None
-    name, sep, spec = text.partition("=")
-    try:
-        if not sep or not name.strip():
-            raise ValueError
-        if ":" in spec:
-            lo, hi, step = (float(v) for v in spec.split(":"))
-            if not all(math.isfinite(v) for v in (lo, hi, step)):
-                raise _sweep_error(text, " with finite numbers")
-            if step <= 0 or hi < lo:
-                raise ValueError
-            count = math.floor((hi - lo) / step + 1e-9) + 1
-            if count > MAX_SWEEP_VALUES:
-                raise UserError(f"--sweep '{text}' has {count} values (more than {MAX_SWEEP_VALUES}); "
-                                f"use a larger step")
-            values = [round(lo + k * step, 10) for k in range(count)]
-        else:
-            values = [float(v) for v in spec.split(",")]
-            if not all(math.isfinite(v) for v in values):
-                raise _sweep_error(text, " with finite numbers")
-            if len(values) > MAX_SWEEP_VALUES:
-                raise UserError(f"--sweep '{text}' has {len(values)} values (more than {MAX_SWEEP_VALUES}); "
-                                f"sweep fewer")
-    except ValueError:
-        raise _sweep_error(text) from None
-    return name.strip(), values
-
-
-def check_sweep(swept: tuple[str, list[float]], env_ids) -> dict[str, str]:
-    """Check a sweep against the task parameters of the envs evaluated, before any episode.
-
-    Returns ``{env_id: reason}`` for envs that have no such task parameter (their runs
-    are skipped with that reason).  Raises :class:`UserError` when no env has it, or when
-    a value lies outside the parameter's ``(low, high)`` range of an env that has it.
-    """
-    from bench.registry import get_env
-
-    param, values = swept
-    lacking: dict[str, str] = {}
-    with_param = []
-    for env_id in sorted(set(env_ids)):
-        try:
-            entry = get_env(env_id)
-        except UserError:
-            continue  # those runs are skipped for their env id anyway
-        if param not in entry.task_params:
-            names = ", ".join(entry.task_params) or "none"
-            lacking[env_id] = f"{env_id} has no task parameter '{param}' (its task parameters: {names})"
-            continue
-        lo, hi = entry.task_params[param]
-        bad = [v for v in values if not lo <= v <= hi]
-        if bad:
-            raise UserError(f"--sweep {param}: {bad[0]:g} is outside {env_id}'s range [{lo:g}, {hi:g}]; "
-                            f"sweep values within it")
-        with_param.append(env_id)
-    if not with_param and lacking:
-        raise UserError(f"--sweep {param}: {next(iter(lacking.values()))}; sweep one of its task parameters "
-                        f"(see bench/registry.py ENVS)")
-    return lacking
-
-
 # ------------------------------------------------------------------------ evaluation
 @dataclass
 class EvalOutput:
@@ -300,9 +227,13 @@ def _init_worker(parent_pid: int | None = None) -> None:
     torch.set_num_threads(1)
 
 
-def _evaluate_one(run_dir: str, episodes: int, swept, seed_base: int, skip_reason: str | None) -> dict:
-    """One run folder -> ``{"rows": [...]}`` or ``{"reason": ...}``: all of its episodes or none."""
-    out: dict[str, Any] = {"run_dir": run_dir, "rows": [], "reason": None, "manifest": None}
+def _evaluate_one(run_dir: str, episodes: int, swept, seed_base: int, skip_reason: str | None,
+                  shown: str | None = None) -> dict:
+    """One run folder -> ``{"rows": [...]}`` or ``{"reason": ...}``: all of its episodes or none.
+    ``shown``: the ``run_dir`` its rows record (relative to the runs root, :mod:`bench.paths`).
+    A full disk is no reason to skip a run: it is raised (the evaluation stops, saying so)."""
+    shown = run_dir if shown is None else shown
+    out: dict[str, Any] = {"run_dir": shown, "rows": [], "reason": None, "manifest": None}
     try:
         manifest = read_manifest(Path(run_dir))
         out["manifest"] = {k: manifest.get(k) for k in ("env", "algo", "seed", "timesteps", "steps_done",
@@ -314,9 +245,11 @@ def _evaluate_one(run_dir: str, episodes: int, swept, seed_base: int, skip_reaso
         for options in ([{swept[0]: v} for v in swept[1]] if swept else [None]):
             for r in run_episodes(run, episodes, options=options, seed_base=seed_base):
                 rows.append({"env": manifest["env"], "algo": manifest["algo"], "seed": manifest["seed"],
-                             "run_dir": run_dir, **r})
+                             "run_dir": shown, **r})
         out["rows"] = rows
     except Exception as exc:  # noqa: BLE001 - one bad run folder never stops the evaluation
+        if disk_error_line(exc) is not None:
+            raise
         msg = str(exc) if isinstance(exc, (ValueError, UserError)) else f"{type(exc).__name__}: {exc}"
         out["reason"] = " ".join(msg.split()) or type(exc).__name__
         out["rows"] = []
@@ -382,13 +315,15 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     out = Path(out)
     ensure_writable_dir(out)
     with exclusive(out / FOLDER_LOCK, str(out)):  # one writer of this table set, for the whole evaluation
-        return _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers)
+        return _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers,
+                                Path(runs))
 
 
-def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers):
+def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers, root):
     import pandas as pd
 
-    jobs = [(str(d), episodes, swept, seed_base, sweep_skips.get(envs_of.get(d, ""))) for d in run_dirs]
+    jobs = [(str(d), episodes, swept, seed_base, sweep_skips.get(envs_of.get(d, "")), shown_path(d, root))
+            for d in run_dirs]
     results: list[dict | None] = [None] * len(jobs)
     bar = _Progress(len(jobs), progress)
     try:
@@ -416,7 +351,9 @@ def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, env
                         try:
                             results[i] = fut.result()
                         except Exception as exc:  # noqa: BLE001 - a dead worker skips its run, not the others
-                            results[i] = {"run_dir": jobs[i][0], "rows": [], "manifest": None,
+                            if disk_error_line(exc) is not None:  # a full disk stops all, in one line
+                                raise CommandFailed(f"evaluating {jobs[i][-1]}: {disk_error_line(exc)}") from None
+                            results[i] = {"run_dir": jobs[i][-1], "rows": [], "manifest": None,
                                           "reason": f"evaluation worker died ({type(exc).__name__}: {exc})"}
                         bar.line(_describe(results[i]))
                 except BaseException:  # Ctrl-C, SIGTERM: finish the runs in hand, start no other

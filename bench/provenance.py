@@ -87,4 +87,7 @@ def now_iso() -> str:
 
 
 def command_line() -> str:
-    return " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])
+    """The command as typed, its absolute paths shown as records show them (:mod:`bench.paths`)."""
+    from bench.paths import shown_arg
+
+    return " ".join([Path(sys.argv[0]).name, *(shown_arg(a) for a in sys.argv[1:])])

@@ -39,6 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 from bench.errors import UserError
+from bench.paths import resolve_recorded, shown_path
 
 SIZE = (320, 240)  # width, height of a clip
 GIF_WIDTH = 240  # the GIF is a smaller copy at about GIF_FPS
@@ -538,7 +539,7 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
     clips = []
     for i, row in enumerate(rows):
         paths = writers[i].close()
-        info = {"run_dir": str(run_dir), "env": entry.id, "algo": run.manifest["algo"],
+        info = {"run_dir": shown_path(run_dir), "env": entry.id, "algo": run.manifest["algo"],
                 "seed": run.manifest["seed"], "reset_seed": seed + i, "options": options, **row,
                 "frames": writers[i].n, "fps": fps, "size": list(size), "gif_every": writers[i].k,
                 "backend": backend, "files": [p.name for p in paths]}
@@ -674,7 +675,7 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
     name = clip_name(TEST_SEED_BASE)
     shown, missing = [], []
     for p in picks:
-        run_dir = Path(rep.runs_dir) / p["run_dir"]
+        run_dir = resolve_recorded(p["run_dir"], rep.runs_dir)
         src = run_dir / "videos" / name
         dest = out_dir / "videos" / p["env"] / f"{p['algo']}-seed{p['seed']}"
         if not _with(src, ".mp4").is_file() and record:
@@ -713,7 +714,7 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
         blocks.append(("raw", "\n".join(md), "\n".join(hx)))
     if missing:
         blocks.append(("ul", [f"no clip for {p['env']} {p['algo']} (seed {p['seed']}): run `bench report --videos` "
-                              f"or `bench record --run {Path(rep.runs_dir) / p['run_dir']}`" for p in missing]))
+                              f"or `bench record --run {shown_path(resolve_recorded(p['run_dir'], rep.runs_dir))}`" for p in missing]))
     return blocks
 
 

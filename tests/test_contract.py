@@ -122,5 +122,5 @@ def test_evaluate_writes_tables_in_three_formats(trained, smoke_root):
     assert "\\begin{tabular}" in (reports / "aggregate.tex").read_text()
     assert "| env" in (reports / "aggregate.md").read_text()
     skipped = pd.read_csv(reports / "skipped.csv")
-    assert skipped["run_dir"].tolist() == [str(broken)]
+    assert skipped["run_dir"].tolist() == ["Hopper-v5/ppo/seed9"]  # relative to --runs (bench.paths)
     assert "unreadable manifest.json" in skipped["reason"].iloc[0]

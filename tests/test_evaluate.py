@@ -136,7 +136,7 @@ def test_bad_run_folders_are_skipped_with_their_reason_and_the_rest_evaluated(tm
     assert '"hyperparams": null' in reasons["hp_null"]
     assert "unknown environment 'NoSuchEnv-v9'" in reasons["bad_env"]
     assert "unknown algorithm 'nosuchalgo'" in reasons["bad_algo"]
-    assert set(out.episodes["run_dir"]) == {str(good)} and len(out.episodes) == 2
+    assert set(out.episodes["run_dir"]) == {"good"} and len(out.episodes) == 2  # relative to --runs
     skipped = pd.read_csv(tmp_path / "rep" / "skipped.csv")
     assert len(skipped) == 5
 

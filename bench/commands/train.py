@@ -46,7 +46,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from bench.config import RunSpec, default_results, parse_set
-    from bench.errors import UserError
+    from bench.errors import CommandFailed, UserError
     from bench.train import parse_seeds, train, train_many
 
     if args.resume and args.force:
@@ -63,6 +63,10 @@ def run(args) -> int:
         return 0
     results = train_many(spec, parse_seeds(args.seeds), args.workers)
     _summary(results, None)
+    reasons = [f"seed {seed}: {err[len('error: '):]}" for seed, _d, _m, err in results
+               if err and err.startswith("error: ")]
+    if reasons:  # a full disk, bad input found late: the workers' own one-line reasons, exit 1
+        raise CommandFailed("; ".join(reasons))
     return 1 if any(err for *_x, err in results) else 0
 
 

@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from bench.paths import shown_path
+
 SEED_BASE = 2_000_000  # not the evaluate test seeds: a separate sample
 
 
@@ -67,7 +69,7 @@ def policy_speeds(run_dir: Path, heights: list[float], episodes: int, seed_base:
                     if when is None and info.get("is_success"):
                         when, dist = t * dt, float(info[entry.distance_key]) - x0
                     done = terminated or truncated
-                rows.append({"env": m["env"], "algo": m["algo"], "seed": m["seed"], "run_dir": str(run_dir),
+                rows.append({"env": m["env"], "algo": m["algo"], "seed": m["seed"], "run_dir": shown_path(run_dir),
                              "height": float(h), "x": float(info["x"]), "episode": i,
                              "is_success": when is not None, "time_to_success_s": when if when else np.nan,
                              "distance_to_success_m": dist if when else np.nan,

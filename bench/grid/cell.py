@@ -14,17 +14,20 @@ from typing import Any
 from bench.grid.state import TEST_EPISODES
 
 
-def evaluate_cell(run_dir: Path, episodes: int) -> int:
-    """Run ``episodes`` test episodes of the run's final model into ``test_episodes.csv``."""
+def evaluate_cell(run_dir: Path, episodes: int, root: Path | None = None) -> int:
+    """Run ``episodes`` test episodes of the run's final model into ``test_episodes.csv``; its
+    ``run_dir`` column names the run relative to ``root`` (the grid's or study's ``--out``;
+    :func:`bench.paths.shown_path`)."""
     import pandas as pd
 
     from bench.evaluate import FIXED_COLUMNS, load_run, run_episodes
     from bench.io import atomic_write_csv
+    from bench.paths import shown_path
 
     run_dir = Path(run_dir)
     run = load_run(run_dir)
     rows = [{"env": run.manifest["env"], "algo": run.manifest["algo"], "seed": run.manifest["seed"],
-             "run_dir": str(run_dir), **r} for r in run_episodes(run, episodes)]
+             "run_dir": shown_path(run_dir, root), **r} for r in run_episodes(run, episodes)]
     df = pd.DataFrame(rows)
     cols = FIXED_COLUMNS + [c for c in df.columns if c not in FIXED_COLUMNS]
     atomic_write_csv(run_dir / TEST_EPISODES, df.reindex(columns=cols))
@@ -43,7 +46,7 @@ def run_cell(spec, test_episodes: int, train: bool = True) -> dict[str, Any]:
         from bench.io import read_json
 
         manifest = read_json(run_dir / "manifest.json")
-    n = evaluate_cell(run_dir, test_episodes) if test_episodes else 0
+    n = evaluate_cell(run_dir, test_episodes, spec.out) if test_episodes else 0
     return {"status": manifest.get("status"), "steps_done": int(manifest.get("steps_done") or 0),
             "wall_time_s": manifest.get("wall_time_s"), "steps_per_s": manifest.get("steps_per_s"),
             "trained": train, "test_episodes": n}

@@ -19,7 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-from bench.errors import UserError
+from bench.errors import UserError, failure_line
 from bench.lock import die_with_parent
 from bench.signals import interrupt_once, stop_processes
 
@@ -69,10 +69,8 @@ def _child(target: str, args: tuple, conn, parent_pid: int | None = None) -> Non
         module, _, name = target.partition(":")
         result = getattr(importlib.import_module(module), name)(*args)
         message = ("ok", result)
-    except UserError as exc:
-        message = ("error", f"error: {exc}")
-    except BaseException as exc:  # noqa: BLE001 - reported as this task's failure
-        message = ("error", f"{type(exc).__name__}: {exc}")
+    except BaseException as exc:  # noqa: BLE001 - reported as this task's failure, on one line
+        message = ("error", failure_line(exc))
     try:
         conn.send(message)
     except OSError:  # the parent is gone (it stopped us): nobody to tell
@@ -215,10 +213,8 @@ def train_specs(specs: list, workers: int) -> list[tuple[int, str, dict | None, 
         for s in specs:
             try:
                 report(s, _train_one(s), None)
-            except UserError as exc:
-                report(s, None, f"error: {exc}")
             except Exception as exc:  # noqa: BLE001 - reported per seed, the others go on
-                report(s, None, f"{type(exc).__name__}: {exc}")
+                report(s, None, failure_line(exc))
         return results
 
     def done(job: Job, ok: bool, payload: Any) -> None:

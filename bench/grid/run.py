@@ -21,6 +21,7 @@ from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_stat
                               evaluated_episodes, mark_failed, read_grid_manifest, record_attempt, record_found,
                               this_driver, write_grid_manifest)
 from bench.lock import FOLDER_LOCK, exclusive
+from bench.paths import shown_path
 
 
 @dataclass
@@ -93,7 +94,7 @@ def status_lines(grid: Grid, out: Path) -> list[str]:
     """``bench grid --status``: one line per cell and the totals."""
     manifest = read_grid_manifest(out)
     cells = plan(grid, out, alive=driver_alive(manifest), status_only=True) if out.exists() else plan(grid, out)
-    lines = [f"grid {grid.name} in {out}" + (f" (started at commit {manifest.get('git_commit')})"
+    lines = [f"grid {grid.name} in {shown_path(out)}" + (f" (started at commit {manifest.get('git_commit')})"
                                              if manifest else " (not started)")]
     counts = {"done": 0, "running": 0, "failed": 0, "left": 0}
     steps = 0
@@ -160,14 +161,14 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
                 runner, force: bool, quiet: bool, stream) -> int:
     from bench.grid.eta import GridProgress
     from bench.io import ensure_writable_dir
-    from bench.provenance import host_info, now_iso
+    from bench.provenance import command_line, host_info, now_iso
 
     previous = read_grid_manifest(out)
     cells = plan(grid, out, force=force)
     ensure_writable_dir(report, "--report")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
-               "workers": workers, "host": host_info().get("hostname"), "command": " ".join(sys.argv)}
+               "workers": workers, "host": host_info().get("hostname"), "command": command_line()}
     gm = previous or {"schema": 1, "git_commit": commit, "dirty": dirty, "started": session["started"],
                       "sessions": [], "cells": {}}
     gm.update(grid=grid.to_dict(), driver=this_driver())
@@ -187,11 +188,11 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
     say = (lambda m: None) if quiet else (lambda m: print(m, file=stream, flush=True))
     if dirty:  # loud even with --quiet
         print(f"WARNING: uncommitted changes in the suite's tree ({commit}); this grid is marked dirty in "
-              f"{out}/grid.json", file=sys.stderr, flush=True)
+              f"{shown_path(out)}/grid.json", file=sys.stderr, flush=True)
     say(f"grid {grid.name}: {len(grid.envs)} env(s) x {len(grid.algos)} algo(s) x {len(grid.seeds)} seed(s) = "
         f"{len(cells)} cells; {len(cells) - len(todo)} complete, {n_train} to train, "
         f"{len(todo) - n_train} to evaluate; engine {engine}, {workers if engine == 'local' else 'cluster'} "
-        f"worker(s); out {out}")
+        f"worker(s); out {shown_path(out)}")
 
     failures: dict[str, str] = {}
     progress = GridProgress(len(cells), total_steps=sum(c.budget for c in cells), unit="cells", quiet=quiet,
@@ -298,16 +299,16 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     for c in cells:
         rd = run_dir_for(c.spec)
         if c.key in failures or c.key in pending:
-            skipped.append((str(rd), failures.get(c.key) or pending[c.key]))
+            skipped.append((shown_path(rd, out), failures.get(c.key) or pending[c.key]))
             continue
         path = rd / TEST_EPISODES
         if grid.test_episodes and path.is_file():
             df = pd.read_csv(path)
-            df["run_dir"] = str(rd)
+            df["run_dir"] = shown_path(rd, out)
             frames.append(df.head(grid.test_episodes) if "episode" not in df else
                           df[df["episode"] < grid.test_episodes])
         elif grid.test_episodes:
-            skipped.append((str(rd), "no test episodes"))
+            skipped.append((shown_path(rd, out), "no test episodes"))
     episodes = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     notes = budget_note(grid)
     kind = ("a SMOKE budget, not a benchmark result: it measures warm-up, not the algorithms"
@@ -329,9 +330,9 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     for line in notes:
         say(f"  {line}")
     ok = len(cells) - len(failures) - len(pending)
-    say(f"\n{ok}/{len(cells)} cells complete; run folders in {out}/, tables in {report}/")
+    say(f"\n{ok}/{len(cells)} cells complete; run folders in {shown_path(out)}/, tables in {shown_path(report)}/")
     if pending:
-        say(f"{len(pending)} cell(s) not in these tables yet (in {report / 'skipped.csv'}): "
+        say(f"{len(pending)} cell(s) not in these tables yet (in {shown_path(report)}/skipped.csv): "
             + "; ".join(f"{k} {v}" for k, v in pending.items()))
     if failures:
         say("failed cells: " + "; ".join(f"{k} ({v})" for k, v in failures.items()))

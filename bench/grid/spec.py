@@ -34,6 +34,7 @@ from typing import Any
 import yaml
 
 from bench.errors import UserError
+from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
 KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "overrides",
@@ -94,7 +95,7 @@ class Grid:
                 "smoke_overrides": self.smoke_overrides,
                 "eval": {"freq": self.eval_freq, "episodes": self.eval_episodes},
                 "test_episodes": self.test_episodes, "smoke_budget": self.smoke_budget,
-                "source": self.source}
+                "source": shown_path(self.source) if self.source else self.source}
 
     def with_changes(self, **changes: Any) -> "Grid":
         """A copy with some fields replaced, validated again."""

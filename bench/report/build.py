@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.errors import UserError
+from bench.paths import shown_path
 from bench.report.render import _ci
 
 
@@ -45,9 +46,9 @@ class Report:
         if self.episodes_path is not None:
             n = int((runs["source"] == "test episodes").sum()) if runs is not None and len(runs) else 0
             rest = len(runs) - n if runs is not None else 0
-            return (f"scores: test episodes from {self.episodes_path} ({n} runs)"
+            return (f"scores: test episodes from {shown_path(self.episodes_path)} ({n} runs)"
                     + (f"; {rest} runs absent from it scored by their last periodic evaluation" if rest else ""))
-        looked = ", ".join(str(p) for p in self.settings.get("episodes_looked", []))
+        looked = ", ".join(shown_path(p) for p in self.settings.get("episodes_looked", []))
         return ("scores: last periodic evaluation of each run (eval.csv), no episodes table"
                 + (f" (looked for {looked})" if looked else "") + "; run `bench evaluate` or pass --episodes FILE")
 
@@ -300,7 +301,7 @@ def _blocks(rep: Report) -> list:
     b.append(("h1", "Benchmark report"))
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     b.append(("ul", [
-        f"runs folder: `{rep.runs_dir}`; {rep.score_source}",
+        f"runs folder: `{shown_path(rep.runs_dir)}`; {rep.score_source}",
         f"generated {now}; {len(T['runs'])} runs used; left out: {_count(T['problems'], 'broken')} broken, "
         f"{_count(T['problems'], 'incomplete')} incomplete, {_count(T['problems'], 'missing')} missing",
         f"bootstrap: rliable stratified bootstrap over runs (seeds), 95% percentile intervals, "
@@ -432,7 +433,7 @@ def _blocks(rep: Report) -> list:
         if "episode_summary" in T and "mean_distance" in T["episode_summary"]:
             es = T["episode_summary"]
             no_dist = sorted(set(es.loc[es["mean_distance"].isna(), "env"]))
-        b.append(("p", f"From `{rep.episodes_path}` (`bench evaluate`). Return beside episode length (steps) and "
+        b.append(("p", f"From `{shown_path(rep.episodes_path)}` (`bench evaluate`). Return beside episode length (steps) and "
                        "forward distance (the env's forward position at the end of the episode minus at its "
                        "start); seed_std uses ddof=1."
                        + (f" No forward distance for {', '.join(no_dist)}: the env exposes no forward position."

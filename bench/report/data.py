@@ -19,6 +19,7 @@ from pathlib import Path
 
 from bench.errors import UserError
 from bench.evaluate import COUNTED_STATUSES
+from bench.paths import resolve_recorded
 
 EVAL_COLUMNS = ("timesteps", "episode", "return", "length")
 CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length", "is_success")
@@ -308,7 +309,10 @@ def _covers(episodes_path: Path, runs_dir: Path) -> bool:
         dirs = pd.read_csv(episodes_path, usecols=["run_dir"])["run_dir"].dropna().unique()
     except (ValueError, OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
         return False
-    root = Path(runs_dir).resolve()
+    root = Path(runs_dir)
+    if any(not Path(str(d)).is_absolute() and (resolve_recorded(d, root) / "manifest.json").is_file() for d in dirs):
+        return True  # run_dir relative to the runs root it was evaluated from (bench.paths)
+    root = root.resolve()  # older tables: absolute paths, or relative to the folder they were written from
     return any(root == Path(d).resolve() or root in Path(d).resolve().parents for d in dirs)
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from bench.config import RunSpec
 from bench.io import atomic_write_csv
+from bench.paths import shown_path
 
 FINAL_ATTR = "final_test"
 DEFAULT_FINAL_SEEDS = 3
@@ -72,7 +73,7 @@ def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int
         raise RuntimeError(f"{run_dir} ended {result.manifest.get('status')} at "
                            f"{result.manifest.get('steps_done')} steps")
     if evaluated_episodes(run_dir) != episodes:
-        evaluate_cell(Path(run_dir), episodes)
+        evaluate_cell(Path(run_dir), episodes, spec.out)
     return run_dir
 
 
@@ -142,7 +143,7 @@ def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
     for job in jobs:
         df = pd.read_csv(Path(job.args[1]) / TEST_EPISODES)[["episode", "return", "length"]]
         df.insert(0, "seed", job.key)
-        df["run_dir"] = job.args[1]
+        df["run_dir"] = shown_path(job.args[1], job.args[0].out)
         frames.append(df)
     df = pd.concat(frames, ignore_index=True)
     df.insert(0, "algo", a["algo"])

@@ -48,6 +48,7 @@ import numpy as np
 
 from bench import __version__
 from bench.config import RunSpec
+from bench.paths import shown_path
 from bench.signals import interrupt_once
 from bench.tune.space import Space, suggest
 from bench.tune.storage import requeue_once, worker_identity
@@ -211,7 +212,7 @@ def _reason(exc: BaseException) -> str:
 
 
 def _info(result) -> dict[str, Any]:
-    return {"run_dir": str(result.run_dir), "status": result.manifest.get("status"),
+    return {"run_dir": shown_path(result.run_dir), "status": result.manifest.get("status"),
             "steps_done": result.manifest.get("steps_done")}
 
 
@@ -331,7 +332,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                     except (BrokenPipeError, ConnectionResetError):
                         pool.healthy = False
                     active.remove(i)
-                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "not started"}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1]), "status": "not started"}
                     lock.done(i)
                     continue
                 started[i] = True
@@ -352,7 +353,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                 else:
                     exc = _remote_error(*msg[1:])
                     errors.append((i, exc))
-                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "failed", "error": _reason(exc)}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1]), "status": "failed", "error": _reason(exc)}
                     lock.stop_all()
                 lock.done(i)
             for i in active:
@@ -377,7 +378,7 @@ def _run_in_threads(settings: TuneSettings, hp: dict[str, Any], number: int, loc
             infos[i] = _info(result)
         except BaseException as exc:  # noqa: BLE001 - re-raised by the caller
             errors.append((i, exc))
-            infos[i] = {"run_dir": str(run_dir), "status": "failed", "error": _reason(exc)}
+            infos[i] = {"run_dir": shown_path(run_dir), "status": "failed", "error": _reason(exc)}
             lock.stop_all()
         finally:
             lock.done(i)
@@ -446,7 +447,7 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
     def objective(trial: optuna.Trial) -> float:
         _check_not_surplus(trial, target)
         for key, value in {**worker_identity(), "suite_version": __version__, "seeds": settings.seeds,
-                           "run_dir": str(settings.trial_dir(trial.number))}.items():
+                           "run_dir": shown_path(settings.trial_dir(trial.number))}.items():
             trial.set_user_attr(key, value)
         hp = suggest(trial, space, settings.base_hp)
         trial.set_user_attr("hyperparams", hp)
