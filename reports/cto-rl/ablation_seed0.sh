@@ -8,9 +8,9 @@
 # then residual and the w_imi points.
 # Resumable: rerun the same command (finished cells are skipped, interrupted ones resume).
 # Run from the clean campaign worktree (its code, its commit in every manifest):
-#   cd /work/campaign && T=500000 ROOT=/work/main/results/cto-rl/ablation \
-#     REPORT=/work/main/reports/cto-rl/ablation \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/ablation_seed0.sh > /work/main/results/cto-rl/ablation.log 2>&1 &
+#   cd $MAIN/../campaign && T=500000 ROOT=$MAIN/results/cto-rl/ablation \
+#     REPORT=$MAIN/reports/cto-rl/ablation \
+#     nohup nice -n 10 sh $MAIN/reports/cto-rl/ablation_seed0.sh > $MAIN/results/cto-rl/ablation.log 2>&1 &
 T=${T:-500000}
 SEEDS=${SEEDS:-0}
 ENVS=${ENVS:-LaikagoJumpUp-v0}

@@ -2,8 +2,8 @@
 # Evaluation of all 12 campaign cells (LaikagoJumpUp/Hurdle x cto-rl/ppo x seeds 0-2, 1 M steps each).
 # Run from a clean checkout of the evaluating commit (recorded in reports/cto-rl/README.md), 2 processes
 # at most at any time:
-#   cd <checkout> && RES=/work/main/results/cto-rl REP=/work/main/reports/cto-rl \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/analyze_seeds012.sh > /work/main/results/cto-rl/analyze012.log 2>&1 &
+#   cd <checkout> && RES=$MAIN/results/cto-rl REP=$MAIN/reports/cto-rl \
+#     nohup nice -n 10 sh $MAIN/reports/cto-rl/analyze_seeds012.sh > $MAIN/results/cto-rl/analyze012.log 2>&1 &
 # 40 episodes per height, run and seed; episode seeds 1 000 000+i are the same for every run, so the seed-0
 # rows repeat reports/cto-rl/seed0/evaluate exactly (a check that the evaluation is deterministic).
 RES=${RES:-results/cto-rl}

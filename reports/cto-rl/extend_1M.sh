@@ -4,14 +4,15 @@
 # with --timesteps 1000000 continues the copy from its final checkpoint (manifest sessions).
 # Training from the clean campaign worktree (its commit), evaluation from a clean checkout of the
 # evaluating commit (EVAL), 2 processes at a time:
-#   V1=rsi S1="--set rsi=true" V2=wide S2="--set k_pose=0.5 ..." EVAL=/tmp/h8-eval \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/extend_1M.sh > /work/main/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
+#   V1=rsi S1="--set rsi=true" V2=wide S2="--set k_pose=0.5 ..." EVAL=$MAIN/../h8-eval \
+#     nohup nice -n 10 sh $MAIN/reports/cto-rl/extend_1M.sh > $MAIN/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
 # (rsi and wide were extended with the same commands written out by hand: results/cto-rl/extend.log,
 # analyze_1M.log.)
-R=${R:-/work/main/results/cto-rl/ablation}
-O=${O:-/work/main/reports/cto-rl/ablation}
-CAMPAIGN=${CAMPAIGN:-/work/campaign}
-EVAL=${EVAL:-/tmp/h8-eval}
+MAIN=${MAIN:-$(cd "$(dirname "$0")/../.." && pwd)}  # the main checkout (this script is in its reports/cto-rl/)
+R=${R:-$MAIN/results/cto-rl/ablation}
+O=${O:-$MAIN/reports/cto-rl/ablation}
+CAMPAIGN=${CAMPAIGN:-$MAIN/../campaign}
+EVAL=${EVAL:-$MAIN/../h8-eval}
 HERE=$(cd "$(dirname "$0")" && pwd)
 set -x
 for v in "$V1" "$V2"; do [ -d "$R/$v.1M" ] || cp -a "$R/$v" "$R/$v.1M"; done
@@ -35,5 +36,5 @@ for v in "$V1" "$V2"; do
 done
 wait
 for v in "$V1" "$V2"; do python -m bench.ctorl.curves --runs "$R/$v.1M" --out "$O/curves/$v.1M"; done
-python "$HERE/variants.py" --episodes /work/main/reports/cto-rl/seed0/evaluate/episodes.csv "$O"/evaluate_1M/*/episodes.csv \
+python "$HERE/variants.py" --episodes $MAIN/reports/cto-rl/seed0/evaluate/episodes.csv "$O"/evaluate_1M/*/episodes.csv \
   --out "$O/variants_1M"

@@ -31,7 +31,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pandas as pd
 
-REPO = "/work/.mirror/openai+spinningup/repo"
+REPO = "openai+spinningup/repo"  # the bare mirror of openai/spinningup (pass --repo for another place)
 HERE = os.path.dirname(os.path.abspath(__file__))
 STEPS = [100_000, 200_000, 300_000, 500_000, 1_000_000, 3_000_000]
 MAX_TICK_RESIDUAL_PX = 0.5
@@ -336,7 +336,7 @@ def write_note(path, commit, df, ck, cross):
         L.append("")
     L.append("All six step counts (100k, 200k, 300k, 500k, 1M, 3M) are in "
              "`reports/seed002/spinningup.csv`.\n")
-    L.append("## Sanity check against /work/shared/reference-results.md\n")
+    L.append("## Sanity check against the team notes' shared/reference-results.md\n")
     def get(impl, env, a, s=3_000_000):
         return float(df[(df.implementation == impl) & (df.env == env) & (df.algo == a)
                         & (df.steps == s)].mean_return.iloc[0])
