@@ -2,7 +2,7 @@
 
     nice python -m bench.report.perf                 # default reps (50000 / 2000)
     nice python -m bench.report.perf --reps 2000     # quicker
-    bench report --synthetic --out /tmp/perf         # the same, through the CLI (hidden option)
+    bench report --synthetic --out runs/perf         # the same, through the CLI (hidden option)
 
 Each run has 100 evaluations of 10 episodes (a 1M-step run evaluated every 10k
 steps); the episodes table holds a height sweep (9 heights x 10 episodes per

@@ -252,8 +252,8 @@ def test_tables_of_the_cells_complete_so_far_train_nothing(tmp_path, capsys):
     assert episodes["seed"].tolist() == [0] and episodes["return"].iloc[0] == pytest.approx(
         pd.read_csv(seed0 / "test_episodes.csv")["return"].iloc[0])
     skipped = dict(pd.read_csv(report / "skipped.csv").itertuples(index=False, name=None))
-    assert skipped == {str(seed1): "trained, test episodes not played yet",
-                       str(seed2): "not complete yet (interrupted, 64/128 steps)"}
+    assert skipped == {seed1.relative_to(out).as_posix(): "trained, test episodes not played yet",  # bench.paths
+                       seed2.relative_to(out).as_posix(): "not complete yet (interrupted, 64/128 steps)"}
     assert "1/3 cells complete" in printed and "2 cell(s) not in these tables yet" in printed
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before  # nothing trained or rewritten
     assert main(["grid", "--grid", spec, "--out", str(out), "--status", "--tables"]) == 2
