@@ -6,6 +6,7 @@ Each writer writes to a temporary file in the destination's folder and then
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
@@ -64,7 +65,8 @@ def _json_default(obj: Any) -> Any:
 def ensure_writable_dir(folder: Path | str, flag: str = "--out") -> None:
     """Create ``folder`` (and parents) and check a file can be written there.
 
-    Raises :class:`bench.errors.UserError` naming ``flag`` when it cannot.
+    Raises :class:`bench.errors.UserError` naming ``flag`` when it cannot; a full disk's OSError
+    (ENOSPC, EDQUOT) as it is.
     """
     from bench.errors import UserError
 
@@ -75,6 +77,8 @@ def ensure_writable_dir(folder: Path | str, flag: str = "--out") -> None:
             tmp.write_text("ok")
         (folder / ".write-test").unlink()
     except OSError as exc:
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise  # a full disk is no bad input: bench.cli's one line, exit 1 (bench.errors.disk_error_line)
         raise UserError(f"cannot write to output folder '{folder}' ({exc.strerror or exc}); "
                         f"choose a writable {flag}") from None
 

@@ -212,3 +212,17 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
     for f, data in before.items():  # the previous table set is untouched
         if f.parent.name == "ev":
             assert f.read_bytes() == data, f
+
+
+@pytest.mark.slow
+def test_a_full_disk_in_train_seeds_workers_is_their_one_line_reason_and_exit_1(tmp_path, small_disk):
+    """Each worker's one-line reason, not a type name and its repr, and one `error:` line from the driver."""
+    _fill(small_disk, 4096)
+    p = _bench(*TRAIN, "--timesteps", "400", "--seeds", "0-1", "--workers", "2", "--out", small_disk / "r")
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == 1 and len(err) == 1, p.stdout[-2000:] + p.stderr[-3000:]
+    assert err[0].startswith("error: seed 0: ") and "; seed 1: " in err[0], err[0]
+    assert err[0].lower().count("no space left on") == 2 and "free" in err[0]
+    failed = [x for x in p.stdout.splitlines() if "FAILED" in x]
+    assert len(failed) == 4 and all(x.split("FAILED ", 1)[1].startswith("error: ") for x in failed), p.stdout
+    assert "Traceback" not in p.stdout + p.stderr and "OSError" not in p.stdout + p.stderr

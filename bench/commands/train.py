@@ -63,7 +63,7 @@ def run(args) -> int:
         return 0
     results = train_many(spec, parse_seeds(args.seeds), args.workers)
     _summary(results, None)
-    reasons = [f"seed {seed}: {err[len('error: '):]}" for seed, _d, _m, err in results
+    reasons = [f"seed {seed}: {err[len('error: '):]}" for seed, _d, _m, err in sorted(results, key=lambda r: r[0])
                if err and err.startswith("error: ")]
     if reasons:  # a full disk, bad input found late: the workers' own one-line reasons, exit 1
         raise CommandFailed("; ".join(reasons))
