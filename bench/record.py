@@ -609,7 +609,7 @@ def record_buffer(buffer_dir, stage: int | None = None, grid: bool = False, out=
                 "is_success": bool(r["is_success"]), "states_match": bool(r["states_match"]),
                 "first_success_step": int(buf.arrays["first_success_step"][k]), "frames": len(per_stage[k])}
 
-    common = {"buffer": str(buffer_dir), "task": buf.task, "env": buf.env_id, "fps": fps, "backend": backend}
+    common = {"buffer": shown_path(buffer_dir), "task": buf.task, "env": buf.env_id, "fps": fps, "backend": backend}
     clips = []
     if grid:
         stem = folder / f"{buf.task}-stages-grid" if base is None else base

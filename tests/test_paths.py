@@ -54,10 +54,14 @@ def test_evaluate_records_run_dir_relative_to_runs_and_the_report_resolves_it(tm
     monkeypatch.setenv("BENCH_HOME", str(home))
     runs = tmp_path / "somewhere/runs"
     monkeypatch.setattr(sys, "argv", ["bench", "train", "--out", str(runs)])
-    train(RunSpec(env="ToyTarget-v0", algo="a2c", seed=0, timesteps=64, out=runs, overrides={"net_arch": [8]},
+    best = tmp_path / "far/best.yaml"  # a tune report's best file, elsewhere on the machine
+    best.parent.mkdir()
+    best.write_text("hyperparams:\n  net_arch: [8]\n")
+    train(RunSpec(env="ToyTarget-v0", algo="a2c", seed=0, timesteps=64, out=runs, hyperparams_file=best,
                   eval_freq=0, progress=False))
     manifest = (runs / "ToyTarget-v0/a2c/seed0/manifest.json").read_text()
     assert '"command": "bench train --out runs"' in manifest and str(tmp_path) not in manifest
+    assert '"hyperparams_file": "best.yaml"' in manifest
     out = home / "reports"  # bench evaluate's default folder, shared by every runs folder
     assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--out", str(out), "--quiet"]) == 0
     episodes = pd.read_csv(out / "episodes.csv")

@@ -11,6 +11,7 @@ from typing import Callable
 
 import numpy as np
 
+from bench.paths import shown_path
 
 def comparison_table(out: Path, task: str | None = None):
     """One row per curriculum height: the curricular best at that height, and the vanilla
@@ -237,7 +238,7 @@ def seeds_summary(outs: list[Path]):
         hc = pd.read_csv(out / "curricular" / "history.csv")
         hv = pd.read_csv(out / "vanilla" / "history.csv")
         last = len(mc["stages"]) - 1
-        rows.append({"task": mc["task"], "seed": mc["seed"], "run": str(out), "evaluations": mc["evaluations"],
+        rows.append({"task": mc["task"], "seed": mc["seed"], "run": shown_path(out), "evaluations": mc["evaluations"],
                      "curricular_stages_solved": mc["stages_solved"], "stages": len(mc["stages"]),
                      "curricular_highest_solved": mc["highest_height_solved"],
                      "curricular_hardest_solved": mc["hardest_solved"],

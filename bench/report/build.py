@@ -42,13 +42,17 @@ class Report:
     @property
     def score_source(self) -> str:
         """One line saying which scores the report used (printed by ``bench report``)."""
+        return self.describe_scores(str)
+
+    def describe_scores(self, name=str) -> str:
+        """:attr:`score_source` with its paths named by ``name`` (the report's header: shown_path)."""
         runs = self.tables.get("scores")
         if self.episodes_path is not None:
             n = int((runs["source"] == "test episodes").sum()) if runs is not None and len(runs) else 0
             rest = len(runs) - n if runs is not None else 0
-            return (f"scores: test episodes from {shown_path(self.episodes_path)} ({n} runs)"
+            return (f"scores: test episodes from {name(self.episodes_path)} ({n} runs)"
                     + (f"; {rest} runs absent from it scored by their last periodic evaluation" if rest else ""))
-        looked = ", ".join(shown_path(p) for p in self.settings.get("episodes_looked", []))
+        looked = ", ".join(name(p) for p in self.settings.get("episodes_looked", []))
         return ("scores: last periodic evaluation of each run (eval.csv), no episodes table"
                 + (f" (looked for {looked})" if looked else "") + "; run `bench evaluate` or pass --episodes FILE")
 
@@ -301,7 +305,7 @@ def _blocks(rep: Report) -> list:
     b.append(("h1", "Benchmark report"))
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     b.append(("ul", [
-        f"runs folder: `{shown_path(rep.runs_dir)}`; {rep.score_source}",
+        f"runs folder: `{shown_path(rep.runs_dir)}`; {rep.describe_scores(shown_path)}",
         f"generated {now}; {len(T['runs'])} runs used; left out: {_count(T['problems'], 'broken')} broken, "
         f"{_count(T['problems'], 'incomplete')} incomplete, {_count(T['problems'], 'missing')} missing",
         f"bootstrap: rliable stratified bootstrap over runs (seeds), 95% percentile intervals, "
