@@ -208,6 +208,7 @@ def report(args, env: str | None, study_name: str | None) -> list[Path]:
 def tables(args) -> int:
     """``--tables``: Tables 1 and 2 of --env from every study of it in --storage."""
     from bench.io import output_root
+    from bench.paths import shown_path
     from bench.registry import get_env
     from bench.tune.report import write_env_tables
     from bench.tune.storage import describe, open_storage
@@ -219,7 +220,7 @@ def tables(args) -> int:
     _check_outputs((folder, "--out"))
     storage = open_storage(args.storage, args.heartbeat)
     studies = _studies(storage, args.storage, env)
-    written = write_env_tables(studies, env, folder, describe(args.storage))
+    written = write_env_tables(studies, env, folder, describe(args.storage, shown_path))
     print(f"tables of {env} from {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} "
           f"({', '.join(s.study_name for s in studies)}): {len(written)} files under {folder}")
     return 0

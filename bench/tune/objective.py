@@ -211,8 +211,8 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"[:500]
 
 
-def _info(result) -> dict[str, Any]:
-    return {"run_dir": shown_path(result.run_dir), "status": result.manifest.get("status"),
+def _info(result, root) -> dict[str, Any]:
+    return {"run_dir": shown_path(result.run_dir, root), "status": result.manifest.get("status"),
             "steps_done": result.manifest.get("steps_done")}
 
 
@@ -244,7 +244,7 @@ def _seed_process(conn) -> None:
         spec, run_dir, extra = job
         try:
             result = train(spec, run_dir=run_dir, on_eval=on_eval, extra_manifest=extra)
-            conn.send(("done", _info(result)))
+            conn.send(("done", _info(result, spec.out)))
         except (EOFError, BrokenPipeError, ConnectionResetError):
             return  # the parent is gone
         except BaseException as exc:  # noqa: BLE001 - sent to the parent, which re-raises it
@@ -332,7 +332,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                     except (BrokenPipeError, ConnectionResetError):
                         pool.healthy = False
                     active.remove(i)
-                    infos[i] = {"run_dir": shown_path(jobs[i][1]), "status": "not started"}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1], settings.out), "status": "not started"}
                     lock.done(i)
                     continue
                 started[i] = True
@@ -353,7 +353,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                 else:
                     exc = _remote_error(*msg[1:])
                     errors.append((i, exc))
-                    infos[i] = {"run_dir": shown_path(jobs[i][1]), "status": "failed", "error": _reason(exc)}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1], settings.out), "status": "failed", "error": _reason(exc)}
                     lock.stop_all()
                 lock.done(i)
             for i in active:
@@ -375,10 +375,10 @@ def _run_in_threads(settings: TuneSettings, hp: dict[str, Any], number: int, loc
         try:
             result = train_fn(settings.spec(seed, hp), run_dir=run_dir, on_eval=lock.hook(i),
                               extra_manifest={"tune": {"study": settings.study_name, "trial": number}})
-            infos[i] = _info(result)
+            infos[i] = _info(result, settings.out)
         except BaseException as exc:  # noqa: BLE001 - re-raised by the caller
             errors.append((i, exc))
-            infos[i] = {"run_dir": shown_path(run_dir), "status": "failed", "error": _reason(exc)}
+            infos[i] = {"run_dir": shown_path(run_dir, settings.out), "status": "failed", "error": _reason(exc)}
             lock.stop_all()
         finally:
             lock.done(i)
@@ -447,7 +447,7 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
     def objective(trial: optuna.Trial) -> float:
         _check_not_surplus(trial, target)
         for key, value in {**worker_identity(), "suite_version": __version__, "seeds": settings.seeds,
-                           "run_dir": shown_path(settings.trial_dir(trial.number))}.items():
+                           "run_dir": shown_path(settings.trial_dir(trial.number), settings.out)}.items():
             trial.set_user_attr(key, value)
         hp = suggest(trial, space, settings.base_hp)
         trial.set_user_attr("hyperparams", hp)

@@ -42,12 +42,13 @@ def is_rdb(url: str) -> bool:
     return url.split(":", 1)[0].split("+", 1)[0].lower() in RDB_SCHEMES
 
 
-def describe(url: str | None) -> str:
-    """The URL without its password, for messages and logs."""
+def describe(url: str | None, name=str) -> str:
+    """The URL without its password, for messages and logs; ``name`` shows a journal file's path
+    (the tables: :func:`bench.paths.shown_path`, never an absolute path)."""
     if not url:
-        return f"journal file {default_journal()}"
+        return f"journal file {name(default_journal())}"
     if not is_rdb(url) and "://" not in url:
-        return f"journal file {url[len('journal:'):] if url.startswith('journal:') else url}"
+        return f"journal file {name(url[len('journal:'):] if url.startswith('journal:') else url)}"
     if is_rdb(url) and "@" in url:
         scheme, rest = url.split("://", 1)
         creds, host = rest.rsplit("@", 1)
