@@ -45,9 +45,8 @@ import numpy as np
 from bench.errors import CommandFailed, UserError
 from bench.io import ensure_writable_dir, read_json
 from bench.lock import FOLDER_LOCK, exclusive
-from bench.tables import budget_table, staged, write_tables
+from bench.tables import TEST_SEED_BASE, budget_table, staged, write_tables
 
-TEST_SEED_BASE = 1_000_000
 FIXED_COLUMNS = ["env", "algo", "seed", "run_dir", "episode", "return", "length", "distance"]
 COUNTED_STATUSES = ("complete", "stopped")
 """Run statuses whose final model counts, in ``bench evaluate`` and ``bench report`` alike:

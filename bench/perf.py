@@ -91,7 +91,7 @@ def overhead(algo: str, env: str, steps: int, repeats: int = 2) -> dict:
 def scaling(algo: str, env: str, steps: int, workers: int = 2) -> dict:
     """Seeds per hour: ``workers`` seeds on 1 worker (one after another) vs on ``workers``."""
     from bench.config import RunSpec
-    from bench.train import train_specs
+    from bench.grid.pool import train_specs
 
     out = {}
     for w in (1, workers):

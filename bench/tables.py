@@ -26,6 +26,10 @@ STD_DDOF = 1
 STD_COL = f"std (ddof={STD_DDOF})"
 SEED_STD_COL = f"seed_std (ddof={STD_DDOF})"
 FILESET = ".evaluate-files.json"  # the evaluate set's names (fileset_name("evaluate"))
+TEST_SEED_BASE = 1_000_000
+"""Test episode i of every run is reset with seed ``TEST_SEED_BASE + i`` (``bench evaluate``, the
+grid's cells, ``bench record``), unless a caller passes another ``seed_base``; re-exported by
+:mod:`bench.evaluate`, which plays the episodes."""
 
 
 # ---------------------------------------------------------------------------- budget
@@ -297,8 +301,6 @@ def write_tables(df, out: Path, skipped: list[tuple[str, str]], sweep_param: str
     """The table set of ``df`` into ``out`` (a staging folder: :func:`staged`); ``seed_base``: the
     test seeds the episodes were played with (episode i: ``seed_base + i``), for the captions."""
     import pandas as pd
-
-    from bench.evaluate import TEST_SEED_BASE
 
     seed_base = TEST_SEED_BASE if seed_base is None else int(seed_base)
 

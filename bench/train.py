@@ -35,16 +35,16 @@ import numpy as np
 
 from bench import __version__
 from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
-from bench.config import RunSpec, model_kwargs, resolve_hyperparams
+from bench.config import RunSpec, model_kwargs
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir, read_json
+from bench.preflight import check_spec as _check_spec, exists_error as _exists_error
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
-from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
+from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 
-__all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget",
-           "parse_seeds", "train_many", "train_specs"]
+__all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget"]
 
 EVAL_SEED_OFFSET = 10_000
 MANIFEST = "manifest.json"
@@ -71,32 +71,6 @@ def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
 
 
 # ----------------------------------------------------------------------------- checks
-def _check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
-    algo = get_algo(spec.algo)
-    env = get_env(spec.env)
-    algo.check_env(env)
-    if not isinstance(spec.timesteps, int) or spec.timesteps <= 0:
-        raise UserError(f"--timesteps must be a positive integer, got {spec.timesteps}")
-    if spec.eval_freq is not None and spec.eval_freq < 0:
-        raise UserError(f"--eval-freq must be >= 0 (0 disables evaluation), got {spec.eval_freq}")
-    if spec.eval_episodes is not None and spec.eval_episodes <= 0:
-        raise UserError(f"--eval-episodes must be positive, got {spec.eval_episodes}")
-    if spec.checkpoint_freq is not None and spec.checkpoint_freq < 0:
-        raise UserError(f"--checkpoint-freq must be >= 1 step (0 turns step checkpoints off), "
-                        f"got {spec.checkpoint_freq}")
-    if not (isinstance(spec.checkpoint_minutes, (int, float)) and 0 <= spec.checkpoint_minutes < math.inf):
-        raise UserError(f"--checkpoint-minutes must be a finite number >= 0 (0 turns clock checkpoints off), "
-                        f"got {spec.checkpoint_minutes}")
-    if spec.seed < 0:
-        raise UserError(f"--seed must be >= 0, got {spec.seed}")
-    if not isinstance(spec.torch_threads, int) or spec.torch_threads < 1:
-        raise UserError(f"--threads must be an integer >= 1 (torch threads of the run), got {spec.torch_threads}")
-    hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
-    if spec.tensorboard:
-        _check_tensorboard()
-    return env, algo, hp
-
-
 def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
                      hp: dict[str, Any]) -> tuple[dict[str, Any] | None, bool]:
     """Check the run folder against --resume/--force.
@@ -119,28 +93,6 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
     except (OSError, ValueError) as exc:
         raise UserError(f"cannot resume: {manifest_path} is unreadable ({exc}); use --force") from None
     return old, _check_resumable(old, spec, algo, hp, run_dir)
-
-
-def _exists_error(run_dir: Path) -> UserError:
-    """The one message for a run folder that exists without --resume/--force: it says
-    what each of the two flags would do with this folder."""
-    status, m = "", None
-    if (run_dir / MANIFEST).is_file():
-        try:
-            m = read_json(run_dir / MANIFEST)
-            status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
-        except (OSError, ValueError, AttributeError):
-            m, status = None, " (unreadable manifest)"
-    force = "--force to delete it and start again from step 0"
-    if not isinstance(m, dict):
-        advice = f"pass {force} (--resume needs a readable manifest)"
-    elif m.get("status") == "complete":
-        advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
-    elif (run_dir / "checkpoints" / "model.zip").is_file():
-        advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
-    else:
-        advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
-    return UserError(f"run folder '{run_dir}' already exists{status}; {advice}")
 
 
 def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: dict[str, Any],
@@ -497,21 +449,7 @@ def _checkpoint_file(run_dir: Path, path: Path, active: bool = True) -> Iterator
                         f"pass --force instead of --resume to start the run again from step 0") from None
 
 
-def _check_tensorboard() -> None:
-    """A one-line error when SB3's TensorBoard output cannot work."""
-    import importlib.util
-
-    if importlib.util.find_spec("tensorboard") is None:
-        raise UserError("--tensorboard needs the tensorboard package; install it with "
-                        "`pip install tensorboard` (or `pip install -e .[tensorboard]`)")
-
-
 def _tensorboard_dir(run_dir: Path) -> str:
     """``<run>/tensorboard`` for SB3's ``tensorboard_log`` (``tensorboard --logdir <out>`` shows every run)."""
     return str(run_dir / "tensorboard")
 
-
-# ----------------------------------------------------------------------- many seeds
-# The pool lives in bench.grid.pool (one process per run, a dead worker fails only its run);
-# re-exported here so `from bench.train import train_specs, parse_seeds` keeps working.
-from bench.grid.pool import parse_seeds, train_many, train_specs  # noqa: E402,F401

@@ -10,7 +10,8 @@ import pytest
 
 from bench.config import RunSpec
 from bench.errors import CommandFailed, UserError
-from bench.train import Diverged, parse_seeds, train
+from bench.grid.pool import parse_seeds
+from bench.train import Diverged, train
 
 PPO_SMALL = {"n_steps": 128, "batch_size": 64, "n_epochs": 2, "net_arch": [16], "normalize": True}
 

@@ -75,9 +75,10 @@ def run(args) -> int:
     else:
         if args.sets or args.seed is not None or args.episodes != 1:
             raise UserError("--episodes, --seed and --set go with --run; a buffer replays its stored trajectories")
+        from bench.cto.buffer import load_buffer
         from bench.record import record_buffer
 
-        clips = record_buffer(args.buffer, stage=args.stage, grid=args.all, out=args.out, size=size,
+        clips = record_buffer(args.buffer, load_buffer, stage=args.stage, grid=args.all, out=args.out, size=size,
                               gif=not args.no_gif)
     for c in clips:
         i = c.info

@@ -47,7 +47,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     from bench.config import RunSpec, default_results, parse_set
     from bench.errors import UserError
-    from bench.train import parse_seeds, train, train_many
+    from bench.grid.pool import parse_seeds, train_many
+    from bench.train import train
 
     if args.resume and args.force:
         raise UserError("--resume and --force exclude each other: --resume continues a run, --force deletes it")

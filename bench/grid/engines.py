@@ -1,10 +1,18 @@
-"""The local engine: each cell in its own spawn process (:func:`bench.grid.pool.run_jobs`)."""
+"""The local engine: each cell in its own spawn process (:func:`bench.grid.pool.run_jobs`); the
+driver's result handler (:data:`OnResult`) counts every finished cell."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, Callable
 
 from bench.grid.pool import Job, run_jobs
+
+OnResult = Callable[[Any, bool, Any], Any]
+"""What an engine calls for every finished cell: ``on_result(cell, ok, payload)`` with the cell's
+summary (``ok``) or its error text; returns the cell to run again (a retry) or None.  The driver
+(:func:`bench.grid.run.handle_result` with its counters bound) passes it in, so engines never
+import the driver."""
 
 
 def running_steps(run_dir: Path, budget: int) -> int:
@@ -33,8 +41,7 @@ class LocalEngine:
     def __init__(self, workers: int):
         self.workers = workers
 
-    def run(self, cells, test_episodes: int, retries: int, progress, failures: dict, gm: dict) -> None:
-        from bench.grid.run import handle_result
+    def run(self, cells, test_episodes: int, progress, on_result: OnResult) -> None:
         from bench.train import run_dir_for
 
         running: dict[int, object] = {}
@@ -52,7 +59,7 @@ class LocalEngine:
         def on_done(j: Job, ok: bool, payload) -> Job | None:
             running.pop(j.key, None)
             on_tick(None)
-            again = handle_result(j.data["cell"], ok, payload, retries, progress, failures, gm)
+            again = on_result(j.data["cell"], ok, payload)
             return job(again) if again is not None else None
 
         def on_tick(_jobs) -> None:

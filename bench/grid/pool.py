@@ -186,17 +186,18 @@ def train_specs(specs: list, workers: int) -> list[tuple[int, str, dict | None, 
     Returns ``(seed, run_dir, manifest or None, error or None)`` per spec.
     """
     from bench.grid.state import mark_failed
-    from bench.train import _check_spec, _exists_error, run_dir_for
+    from bench.preflight import check_spec, exists_error
+    from bench.train import run_dir_for
 
     if workers < 1:
         raise UserError(f"--workers must be >= 1, got {workers}")
     specs = [replace(s, progress=s.progress and workers == 1,
                      torch_threads=1 if workers > 1 else s.torch_threads) for s in specs]
     for s in specs:
-        _check_spec(s)
+        check_spec(s)
         rd = run_dir_for(s)
         if rd.exists() and any(rd.iterdir()) and not (s.resume or s.force):
-            raise _exists_error(rd)
+            raise exists_error(rd)
     results: list[tuple[int, str, dict | None, str | None]] = []
 
     def report(spec, manifest, err) -> None:

@@ -167,8 +167,8 @@ class RayEngine:
             raise UserError(f"cannot connect to the Ray cluster at '{address}' ({first}); start one with "
                             f"`ray start --head` or pass its address") from None
 
-    def run(self, cells, test_episodes: int, retries: int, progress, failures: dict, gm: dict) -> None:
-        from bench.grid.run import handle_result
+    def run(self, cells, test_episodes: int, progress, on_result) -> None:
+        """Run ``cells`` on the cluster; ``on_result`` is :data:`bench.grid.engines.OnResult`."""
         from bench.train import run_dir_for
 
         ray = self.ray
@@ -191,10 +191,10 @@ class RayEngine:
                     try:
                         summary, data = ray.get(ref)
                     except Exception as exc:  # noqa: BLE001 - the cell's failure, the others go on
-                        again = handle_result(cell, False, _ray_error(exc), retries, progress, failures, gm)
+                        again = on_result(cell, False, _ray_error(exc))
                     else:
                         install_folder(data, run_dir_for(cell.spec))
-                        again = handle_result(cell, True, summary, retries, progress, failures, gm)
+                        again = on_result(cell, True, summary)
                     if again is not None:
                         submit(again)
                 progress.update(running=min(len(pending), int(ray.cluster_resources().get("CPU", 1))))

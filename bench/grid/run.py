@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import sys
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -204,7 +205,8 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
         progress.plan(c.key, c.spec.algo, c.budget, start)
     try:
         with progress:
-            runner.run(todo, grid.test_episodes, retries, progress, failures, gm)
+            runner.run(todo, grid.test_episodes, progress,
+                       partial(handle_result, retries=retries, progress=progress, failures=failures, gm=gm))
     finally:
         gm["driver"] = None
         session["finished"] = now_iso()

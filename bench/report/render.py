@@ -12,10 +12,9 @@ import html
 import time
 from pathlib import Path
 
-import numpy as np
-
 from bench.errors import UserError
 from bench.io import atomic_path, atomic_write_text
+from bench.report.format import fmt as _fmt
 
 #: tables that are also written as Markdown files next to their CSV
 MARKDOWN_TABLES = ("aggregate_metrics", "probability_of_improvement", "success_overall", "success_by_parameter",
@@ -41,32 +40,7 @@ def _figure_bytes(fig, fmt: str) -> bytes:
     return save_figure(fig, fmt)  # the suite's dpi, fixed metadata: the same data gives the same files
 
 
-# ---------------------------------------------------------------------------------------------- formatting
-def _fmt(v) -> str:
-    if v is None or (isinstance(v, float) and np.isnan(v)):
-        return ""
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        a = abs(float(v))
-        if a >= 1000:
-            return f"{v:.0f}"
-        if a >= 100:
-            return f"{v:.1f}"
-        return f"{v:.3f}"
-    import pandas as pd
-
-    if v is pd.NA:
-        return ""
-    return str(v)
-
-
-def _ci(est, lo, hi) -> str:
-    return f"{_fmt(est)} [{_fmt(lo)}, {_fmt(hi)}]"
-
-
+# ---------------------------------------------------------------------------------------------- tables
 def markdown_table(df, max_rows: int | None = None) -> str:
     """A GitHub-flavoured Markdown table of ``df`` (values formatted, ``|`` escaped)."""
     if df is None or not len(df.columns):
@@ -159,7 +133,7 @@ def write_report(rep, out_dir) -> dict:
     except OSError as exc:
         raise UserError(f"cannot create output folder {out} ({exc.strerror}); pass --out a writable folder") from None
     t = time.perf_counter()
-    from bench.record import add_report_videos  # clips of run folders (bench report --videos records them)
+    from bench.report.videos import add_report_videos  # clips of run folders (bench report --videos records them)
     add_report_videos(rep, out, record=bool(rep.settings.get("videos")))
     written = {"figures": [], "tables": [], "report": []}
     pngs = {}

@@ -37,7 +37,7 @@ def final_key(study, best_file: Path, timesteps: int) -> dict[str, Any]:
 
     import yaml
 
-    from bench.tune.report import best_trial
+    from bench.tune.study import best_trial
 
     best = best_trial(study)
     hp = (yaml.safe_load(Path(best_file).read_text()) or {}).get("hyperparams")

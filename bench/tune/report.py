@@ -19,6 +19,7 @@ import yaml
 
 from bench.io import atomic_path, atomic_write_csv, atomic_write_text
 from bench.tune.final import FINAL_ATTR, describe_final
+from bench.tune.study import best_trial
 
 # Seed 001's Table 1 rows first, then anything else any study tuned.
 TABLE1_ROWS = [("learning_rate", "Learning rate (η)"), ("gamma", "Discount factor (γ)"),
@@ -43,13 +44,6 @@ def trials_frame(study):
         row["retried_from"] = t.user_attrs.get("retried_from", t.system_attrs.get("failed_trial"))
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-def best_trial(study):
-    from optuna.trial import TrialState
-
-    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    return max(done, key=lambda t: t.value) if done else None
 
 
 def best_file_data(study, trial=None) -> dict[str, Any]:

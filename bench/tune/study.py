@@ -126,6 +126,14 @@ def check_identity(study, settings: TuneSettings, url: str | None) -> None:
                             f"or another --study-name")
 
 
+def best_trial(study):
+    """The study's COMPLETE trial with the highest value, or None before one completes."""
+    from optuna.trial import TrialState
+
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    return max(done, key=lambda t: t.value) if done else None
+
+
 def counts(study) -> dict[str, int]:
     """Trials per state; FAILED trials that were only surplus (see objective) count as SURPLUS, not FAIL."""
     from optuna.trial import TrialState

@@ -1,0 +1,83 @@
+"""The checks every way of starting a run makes before anything is written: :func:`check_spec`
+(names, budgets, counts and hyperparameters of a :class:`~bench.config.RunSpec`) and
+:func:`exists_error` (the one message for a run folder that is already there).
+
+``bench train`` (:func:`bench.train.train`) and the process pool that trains many specs
+(:func:`bench.grid.pool.train_specs`) both call them, so a bad spec fails at once, with nothing
+written, however it was started.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from bench.config import RunSpec, resolve_hyperparams
+from bench.errors import UserError
+from bench.io import read_json
+from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
+
+MANIFEST = "manifest.json"
+
+__all__ = ["check_spec", "check_tensorboard", "exists_error"]
+
+
+def check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
+    """The env and algorithm entries and the resolved hyperparameters of ``spec``; raises
+    :class:`UserError` for the first field that is out of range."""
+    algo = get_algo(spec.algo)
+    env = get_env(spec.env)
+    algo.check_env(env)
+    if not isinstance(spec.timesteps, int) or spec.timesteps <= 0:
+        raise UserError(f"--timesteps must be a positive integer, got {spec.timesteps}")
+    if spec.eval_freq is not None and spec.eval_freq < 0:
+        raise UserError(f"--eval-freq must be >= 0 (0 disables evaluation), got {spec.eval_freq}")
+    if spec.eval_episodes is not None and spec.eval_episodes <= 0:
+        raise UserError(f"--eval-episodes must be positive, got {spec.eval_episodes}")
+    if spec.checkpoint_freq is not None and spec.checkpoint_freq < 0:
+        raise UserError(f"--checkpoint-freq must be >= 1 step (0 turns step checkpoints off), "
+                        f"got {spec.checkpoint_freq}")
+    if not (isinstance(spec.checkpoint_minutes, (int, float)) and 0 <= spec.checkpoint_minutes < math.inf):
+        raise UserError(f"--checkpoint-minutes must be a finite number >= 0 (0 turns clock checkpoints off), "
+                        f"got {spec.checkpoint_minutes}")
+    if spec.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {spec.seed}")
+    if not isinstance(spec.torch_threads, int) or spec.torch_threads < 1:
+        raise UserError(f"--threads must be an integer >= 1 (torch threads of the run), got {spec.torch_threads}")
+    hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
+    if spec.tensorboard:
+        check_tensorboard()
+    return env, algo, hp
+
+
+def exists_error(run_dir: Path) -> UserError:
+    """The one message for a run folder that exists without --resume/--force: it says
+    what each of the two flags would do with this folder."""
+    status, m = "", None
+    if (run_dir / MANIFEST).is_file():
+        try:
+            m = read_json(run_dir / MANIFEST)
+            status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
+        except (OSError, ValueError, AttributeError):
+            m, status = None, " (unreadable manifest)"
+    force = "--force to delete it and start again from step 0"
+    if not isinstance(m, dict):
+        advice = f"pass {force} (--resume needs a readable manifest)"
+    elif m.get("status") == "complete":
+        advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
+    elif (run_dir / "checkpoints" / "model.zip").is_file():
+        advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
+    else:
+        advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
+    return UserError(f"run folder '{run_dir}' already exists{status}; {advice}")
+
+
+def check_tensorboard() -> None:
+    """A one-line error when SB3's TensorBoard output cannot work."""
+    import importlib.util
+
+    if importlib.util.find_spec("tensorboard") is None:
+        raise UserError("--tensorboard needs the tensorboard package; install it with "
+                        "`pip install tensorboard` (or `pip install -e .[tensorboard]`)")
+
