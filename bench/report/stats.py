@@ -14,51 +14,24 @@ the intervals of the others, and ``np.random.seed(seed)`` followed by
 one of them exactly.
 
 Intervals are 95 % percentile intervals throughout.
+
+Modules: :mod:`~bench.report.bootstrap` (the seeded bootstrap), :mod:`~bench.report.curves`
+(learning and success curves) and :mod:`~bench.report.summaries` (success rates, score and episode
+summaries); their names are importable from here as before.
 """
 
 from __future__ import annotations
 
-import contextlib
-from typing import Iterator
-
 import numpy as np
 
-from bench.tables import SEED_STD_COL, STD_COL, STD_DDOF
 from bench.report import metrics as M
+from bench.report.bootstrap import CONFIDENCE, _interval, seeded  # noqa: F401 (CONFIDENCE, seeded: re-exported)
+from bench.report.curves import align_curves, curve_intervals, success_curves  # noqa: F401
+from bench.report.summaries import episode_summary, score_summary, success_by_parameter, success_overall  # noqa: F401
 
-CONFIDENCE = 0.95
 SMALL_N = 5
 """Fewer runs than this per algorithm (and task): rliable's guidance is that bootstrap intervals
 are not reliable; the report says so next to every interval and shows the per-run points."""
-
-
-@contextlib.contextmanager
-def seeded(seed: int) -> Iterator[None]:
-    """Seed NumPy's global RNG for the block (rliable's bootstrap uses it), then restore it."""
-    state = np.random.get_state()
-    np.random.seed(seed)
-    try:
-        yield
-    finally:
-        np.random.set_state(state)
-
-
-def _interval(scores, func, reps: int, seed: int):
-    """Point estimate and (lower, upper) of ``func`` by rliable's stratified bootstrap.
-
-    ``scores``: an array (runs x tasks x ...) for ``StratifiedBootstrap``, or a
-    list of arrays for ``StratifiedIndependentBootstrap`` (probability of improvement).
-    """
-    import warnings
-
-    from rliable import library as rly
-
-    with seeded(seed), warnings.catch_warnings():
-        # arch warns when a bootstrap statistic is constant (e.g. every run scores the same)
-        warnings.simplefilter("ignore", RuntimeWarning)
-        point, ci = rly.get_interval_estimates({"x": scores}, func, reps=reps,
-                                               confidence_interval_size=CONFIDENCE)
-    return np.asarray(point["x"], dtype=float), np.asarray(ci["x"], dtype=float)
 
 
 # --------------------------------------------------------------------------- scores per run
@@ -265,179 +238,3 @@ def performance_profiles(score_dict: dict, taus=None, reps: int = 2000, seed: in
         frames.append(pd.DataFrame(dict(algo=algo, tau=taus, fraction=point, lower=ci[0], upper=ci[1], reps=reps)))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
         columns=["algo", "tau", "fraction", "lower", "upper", "reps"])
-
-
-# --------------------------------------------------------------------------- learning curves
-def success_curves(curves):
-    """Success rate of the evaluation episodes against env steps, for envs whose eval.csv has
-    ``is_success``: per (env, algo, timesteps) the episodes of every seed pooled, rate and 95 %
-    Wilson interval (over episodes; it says nothing about other seeds). Tidy: env, algo, timesteps,
-    successes, episodes, n_seeds, estimate, lower, upper, stat."""
-    import pandas as pd
-
-    cols = ["env", "algo", "timesteps", "successes", "episodes", "n_seeds", "estimate", "lower", "upper", "stat"]
-    if curves is None or "is_success" not in curves or not curves["is_success"].notna().any():
-        return pd.DataFrame(columns=cols)
-    c = curves.dropna(subset=["is_success"])
-    r = c.groupby(["env", "algo", "timesteps"], as_index=False).agg(
-        successes=("is_success", "sum"), episodes=("is_success", "size"), n_seeds=("seed", "nunique"))
-    r["successes"] = r["successes"].astype(int)
-    r["estimate"] = r["successes"] / r["episodes"]
-    r["lower"], r["upper"] = M.wilson_interval(r["successes"], r["episodes"])
-    r["stat"] = "success rate"
-    return r[cols]
-
-
-def align_curves(curves, max_points: int = 200):
-    """Per (env, algo): each seed's curve (mean return over the episodes of each
-    evaluation) linearly interpolated onto a common grid.
-
-    Grid: the sorted union of the seeds' evaluation steps inside the span every seed
-    covers (latest first evaluation .. earliest last evaluation), so nothing is
-    extrapolated; where seeds share their evaluation steps the values are exactly the
-    eval.csv means.  More than ``max_points`` steps: an evenly spaced subset of them.
-    Returns (aligned, notes); aligned is tidy: env, algo, seed, timesteps, return.
-    """
-    import pandas as pd
-
-    notes, frames = [], []
-    if curves is None or not len(curves):
-        return pd.DataFrame(columns=["env", "algo", "seed", "timesteps", "return"]), notes
-    per_eval = curves.groupby(["env", "algo", "seed", "timesteps"], as_index=False)["return"].mean()
-    for (env, algo), g in per_eval.groupby(["env", "algo"], sort=True):
-        seeds = {s: d.sort_values("timesteps") for s, d in g.groupby("seed")}
-        start = max(d["timesteps"].iloc[0] for d in seeds.values())
-        end = min(d["timesteps"].iloc[-1] for d in seeds.values())
-        if start > end:
-            notes.append(f"{env} / {algo}: the seeds' evaluation spans do not overlap; curve not drawn")
-            continue
-        grid = np.unique(g["timesteps"].to_numpy())
-        grid = grid[(grid >= start) & (grid <= end)]
-        if len(grid) > max_points:
-            grid = grid[np.unique(np.linspace(0, len(grid) - 1, max_points).round().astype(int))]
-        if end < g["timesteps"].max():
-            notes.append(f"{env} / {algo}: curve stops at {int(end)} steps, the last step every seed reached")
-        for s, d in seeds.items():
-            frames.append(pd.DataFrame(dict(env=env, algo=algo, seed=s, timesteps=grid,
-                                            **{"return": np.interp(grid, d["timesteps"], d["return"])})))
-    aligned = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["env", "algo", "seed", "timesteps", "return"])
-    return aligned, notes
-
-
-def curve_intervals(aligned, stat: str = "iqm", reps: int = 2000, seed: int = 0):
-    """Across-seed ``stat`` (``iqm`` or ``mean``) at each grid step with a 95 %
-    bootstrap band (rliable's interval estimates, resampling seeds, the same
-    resample at every step of a curve).  One seed: no band (NaN bounds).
-
-    Tidy: env, algo, timesteps, estimate, lower, upper, n_seeds, stat, reps.
-    """
-    import pandas as pd
-
-    if stat not in ("iqm", "mean"):
-        raise ValueError(f"stat must be 'iqm' or 'mean', not {stat!r}")
-    func = (lambda s: M.iqm(s[:, 0, :], axis=0)) if stat == "iqm" else (lambda s: s[:, 0, :].mean(axis=0))
-    cols = ["env", "algo", "timesteps", "estimate", "lower", "upper", "n_seeds", "stat", "reps"]
-    frames = []
-    for (env, algo), g in aligned.groupby(["env", "algo"], sort=True):
-        wide = g.pivot(index="seed", columns="timesteps", values="return")
-        arr = wide.to_numpy(dtype=float)[:, None, :]  # (seeds, 1 task, steps)
-        if arr.shape[0] > 1:
-            point, ci = _interval(arr, func, reps, seed)
-            lo, hi = ci[0], ci[1]
-        else:
-            point, lo, hi = func(arr), np.full(arr.shape[2], np.nan), np.full(arr.shape[2], np.nan)
-        frames.append(pd.DataFrame(dict(env=env, algo=algo, timesteps=wide.columns.to_numpy(), estimate=point,
-                                        lower=lo, upper=hi, n_seeds=arr.shape[0], stat=stat, reps=reps)))
-    return pd.concat(frames, ignore_index=True)[cols] if frames else pd.DataFrame(columns=cols)
-
-
-# --------------------------------------------------------------------------- episodes
-def success_by_parameter(episodes, param: str, max_levels: int = 20, bins: int = 10):
-    """Success rate against a task parameter, episodes pooled over seeds, with 95 % Wilson intervals.
-
-    Per environment: at most ``max_levels`` distinct values of ``param`` are used as
-    they are (a sweep); more (a continuously sampled parameter) are cut into ``bins``
-    equal-width bins, ``value`` being the bin centre.  Tidy: env, algo, param, value,
-    bin_lower, bin_upper, episodes, successes, rate, lower, upper, n_seeds.
-    """
-    import pandas as pd
-
-    cols = ["env", "algo", "param", "value", "bin_lower", "bin_upper", "episodes", "successes",
-            "rate", "lower", "upper", "n_seeds"]
-    df = episodes.dropna(subset=[param, "is_success"])
-    frames = []
-    for env, g in df.groupby("env", sort=True):
-        g = g.copy()
-        values = np.sort(g[param].unique())
-        if len(values) <= max_levels:
-            g["_v"], g["_lo"], g["_hi"] = g[param], g[param], g[param]
-        else:
-            edges = np.linspace(values[0], values[-1], bins + 1)
-            idx = np.clip(np.searchsorted(edges, g[param], side="right") - 1, 0, bins - 1)
-            g["_v"] = (edges[idx] + edges[idx + 1]) / 2
-            g["_lo"], g["_hi"] = edges[idx], edges[idx + 1]
-        r = g.groupby(["algo", "_v", "_lo", "_hi"], as_index=False).agg(
-            episodes=("is_success", "size"), successes=("is_success", "sum"), n_seeds=("seed", "nunique"))
-        r["rate"] = r["successes"] / r["episodes"]
-        r["lower"], r["upper"] = M.wilson_interval(r["successes"], r["episodes"])
-        r = r.rename(columns={"_v": "value", "_lo": "bin_lower", "_hi": "bin_upper"})
-        r.insert(0, "env", env)
-        r.insert(2, "param", param)
-        frames.append(r[cols])
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=cols)
-
-
-def success_overall(episodes):
-    """Success rate per (env, algo), episodes pooled over seeds, with 95 % Wilson intervals."""
-    import pandas as pd
-
-    cols = ["env", "algo", "n_seeds", "episodes", "successes", "rate", "lower", "upper"]
-    df = episodes.dropna(subset=["is_success"]) if "is_success" in episodes else episodes.iloc[0:0]
-    if not len(df):
-        return pd.DataFrame(columns=cols)
-    r = df.groupby(["env", "algo"], as_index=False).agg(
-        n_seeds=("seed", "nunique"), episodes=("is_success", "size"), successes=("is_success", "sum"))
-    r["rate"] = r["successes"] / r["episodes"]
-    r["lower"], r["upper"] = M.wilson_interval(r["successes"], r["episodes"])
-    return r[cols]
-
-
-def score_summary(scores):
-    """Per (env, algo) summary of per-run scores: n_seeds, mean, std (ddof=1, across seeds), IQM,
-    min, max, and the normalised mean when a reference exists.  Tidy."""
-    import pandas as pd
-
-    rows = []
-    for (env, algo), g in scores.groupby(["env", "algo"], sort=True):
-        s = g["score"].to_numpy(dtype=float)
-        row = dict(env=env, algo=algo, n_seeds=len(s), mean=s.mean(),
-                   **{STD_COL: s.std(ddof=STD_DDOF) if len(s) > 1 else np.nan},
-                   iqm=float(M.iqm(s)), min=s.min(), max=s.max())
-        for col in ("mean_length", "mean_distance"):
-            if col in g:
-                row[col] = g[col].mean()
-        row["source"] = ", ".join(sorted(set(g["source"].str.replace(r" \(\d+ steps\)", "", regex=True))))
-        if "normalised" in g:
-            row["normalised_mean"] = g["normalised"].mean()
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def episode_summary(episodes):
-    """Per (env, algo) over test episodes: n_seeds, episodes, mean return, std (ddof=1) of the
-    per-seed means, IQM of the per-seed means, mean length, mean forward distance (NaN when the
-    env exposes no forward position)."""
-    import pandas as pd
-
-    rows = []
-    for (env, algo), g in episodes.groupby(["env", "algo"], sort=True):
-        per_seed = g.groupby("seed")["return"].mean().to_numpy(dtype=float)
-        rows.append({"env": env, "algo": algo, "n_seeds": len(per_seed), "episodes": len(g),
-                     "mean_return": g["return"].mean(),
-                     SEED_STD_COL: per_seed.std(ddof=STD_DDOF) if len(per_seed) > 1 else np.nan,
-                     "iqm_of_seed_means": float(M.iqm(per_seed)),
-                     "mean_length": g["length"].mean() if "length" in g else np.nan,
-                     "mean_distance": (pd.to_numeric(g["distance"], errors="coerce").mean()
-                                       if "distance" in g else np.nan)})
-    return pd.DataFrame(rows)
