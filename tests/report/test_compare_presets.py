@@ -1,4 +1,4 @@
-"""reports/compare_presets.py: a seed's own preset against `tuned`, over the seeds both campaigns have."""
+"""scripts/compare_presets.py: a seed's own preset against `tuned`, over the seeds both campaigns have."""
 
 import importlib.util
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "reports" / "compare_presets.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "compare_presets.py"
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_seed001_table_keeps_common_seeds_and_names_the_base_preset(script, tmp_
 
     text = out.read_text()
     assert text.startswith("# Preset `tuned` against preset `seed001`, same seeds")
-    assert f"`python reports/compare_presets.py --seed 001 --base {base} --tuned {tuned} --out {out}`" in text
+    assert f"`python scripts/compare_presets.py --seed 001 --base {base} --tuned {tuned} --out {out}`" in text
     assert "| seed001 mean [95% CI] | tuned mean [95% CI] | tuned - seed001 | P(tuned > seed001)" in text
     assert f"| {env} | ppo | 3 | 101.0 [100.0, 102.0] | 201.0 [200.0, 202.0] | +100.0 | 1.00 [1.00, 1.00] | holds " \
            "| 1600 / 1200 | 20.0 / 40.0 |" in text

@@ -3,7 +3,7 @@
 # Run from a clean checkout of the evaluating commit (recorded in reports/cto-rl/README.md), 2 processes
 # at most at any time:
 #   cd <checkout> && RES=/work/main/results/cto-rl REP=/work/main/reports/cto-rl \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/analyze_seeds012.sh > /work/main/results/cto-rl/analyze012.log 2>&1 &
+#     nohup nice -n 10 sh /work/main/scripts/cto-rl/analyze_seeds012.sh > /work/main/results/cto-rl/analyze012.log 2>&1 &
 # 40 episodes per height, run and seed; episode seeds 1 000 000+i are the same for every run, so the seed-0
 # rows repeat reports/cto-rl/seed0/evaluate exactly (a check that the evaluation is deterministic).
 RES=${RES:-results/cto-rl}

@@ -9,12 +9,12 @@ here) and writes reports/seed001/summary.md:
   interval (``tables/per_task_metrics.csv``), mean episode length, and the paper's value;
 * seed 001's ordering SAC > TD3 > PPO > A2C, pair by pair, with P(X > Y) over seeds
   (``tables/per_task_improvement.csv``): a pair holds only when its interval lies above 0.5;
-* for every TPE study with a final test (``bench tune --final-test``, reports/seed001/tune.sh): its best
+* for every TPE study with a final test (``bench tune --final-test``, scripts/seed001/tune.sh): its best
   configuration retrained on fresh seeds, Table 2 again (tests 1-10), the best-of-N tuning objective
   beside the retrained mean, P(tuned > preset) per algorithm and the ordering among the tuned ones.
 
 Usage, from the repository root:
-    python reports/seed001/summarize.py [--runs results/seed001] [--grid reports/seed001/grid]
+    python scripts/seed001/summarize.py [--runs results/seed001] [--grid reports/seed001/grid]
         [--report reports/seed001/report] [--tune reports/seed001/tune] [--tune-runs results/seed001-tune]
 """
 
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import pandas as pd
 
-HERE = Path(__file__).resolve().parent
+REPORT = Path(__file__).resolve().parents[2] / "reports" / "seed001"  # where summary.md goes
 ENV = "BipedalWalker-v3"
 PAPER = {"ppo": 181.3, "a2c": -122.2, "sac": 320.3, "td3": 278.6}  # seed 001 Table 2, Mean row
 CLAIM = ("sac", "td3", "ppo", "a2c")  # seed 001's ordering by mean test reward
@@ -116,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report", type=Path, default=Path("reports/seed001/report"))
     ap.add_argument("--tune", type=Path, default=Path("reports/seed001/tune"))
     ap.add_argument("--tune-runs", type=Path, default=Path("results/seed001-tune"))
-    ap.add_argument("--out", type=Path, default=HERE / "summary.md")
+    ap.add_argument("--out", type=Path, default=REPORT / "summary.md")
     args = ap.parse_args(argv)
-    command = shlex.join(["python", "reports/seed001/summarize.py", *(sys.argv[1:] if argv is None else argv)])
+    command = shlex.join(["python", "scripts/seed001/summarize.py", *(sys.argv[1:] if argv is None else argv)])
 
     table2 = pd.read_csv(args.grid / f"test_rewards_{ENV}.csv", index_col=0)
     metrics = pd.read_csv(args.report / "tables" / "per_task_metrics.csv")

@@ -10,7 +10,7 @@
 # Run from the clean campaign worktree (its code, its commit in every manifest):
 #   cd /work/campaign && T=500000 ROOT=/work/main/results/cto-rl/ablation \
 #     REPORT=/work/main/reports/cto-rl/ablation \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/ablation_seed0.sh > /work/main/results/cto-rl/ablation.log 2>&1 &
+#     nohup nice -n 10 sh /work/main/scripts/cto-rl/ablation_seed0.sh > /work/main/results/cto-rl/ablation.log 2>&1 &
 T=${T:-500000}
 SEEDS=${SEEDS:-0}
 ENVS=${ENVS:-LaikagoJumpUp-v0}

@@ -14,7 +14,7 @@ here) and writes reports/seed002/summary.md:
   of P(X > Y) lies above 0.5.
 
 Usage, from the repository root:
-    python reports/seed002/summarize.py [--runs results/seed002] [--report reports/seed002/report]
+    python scripts/seed002/summarize.py [--runs results/seed002] [--report reports/seed002/report]
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pandas as pd
 
-HERE = Path(__file__).resolve().parent
+REPORT = Path(__file__).resolve().parents[2] / "reports" / "seed002"  # summary.md, spinningup.*
 SEED002_EPISODES = 15_000
 # Spinning Up's figure per algorithm: the 2020 PyTorch curves (v3 envs, 10 seeds), TRPO only in TF1
 SPINNINGUP = {"vpg": ("VPG", "pytorch_2020_v3"), "ppo": ("PPO", "pytorch_2020_v3"), "trpo": ("TRPO", "tf1_2020_v3")}
@@ -47,7 +47,7 @@ def episodes_per_run(runs: Path) -> pd.DataFrame:
 
 
 def spinningup_at(steps: int) -> dict[tuple[str, str], float]:
-    su = pd.read_csv(HERE / "spinningup.csv")
+    su = pd.read_csv(REPORT / "spinningup.csv")
     out = {}
     for algo, (name, impl) in SPINNINGUP.items():
         sub = su[(su.algo == name) & (su.implementation == impl) & (su.steps == steps)]
@@ -79,10 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=Path, default=Path("results/seed002"))
     ap.add_argument("--report", type=Path, default=Path("reports/seed002/report"))
-    ap.add_argument("--out", type=Path, default=HERE / "summary.md")
+    ap.add_argument("--out", type=Path, default=REPORT / "summary.md")
     args = ap.parse_args(argv)
-    command = shlex.join(["python", "reports/seed002/summarize.py", *(sys.argv[1:] if argv is None else argv)])
-    spinningup = Path(os.path.relpath(HERE / "spinningup.md", args.out.resolve().parent)).as_posix()
+    command = shlex.join(["python", "scripts/seed002/summarize.py", *(sys.argv[1:] if argv is None else argv)])
+    spinningup = Path(os.path.relpath(REPORT / "spinningup.md", args.out.resolve().parent)).as_posix()
 
     tables = args.report / "tables"
     metrics = pd.read_csv(tables / "per_task_metrics.csv")

@@ -1,20 +1,20 @@
 """Rebuild Hopper-v5's Tables 1 and 2 and the study summary from committed files (no retraining).
 
 The 24-trial study ppo-Hopper-v5 ran on a journal file that was not committed; its
-report folder (../ppo-Hopper-v5/: trials.csv, best.yaml, importances.csv) was. The
+report folder (reports/tune/ppo-Hopper-v5/: trials.csv, best.yaml, importances.csv) was. The
 final test (Table 2) is the best configuration retrained on the 3 fresh seeds that
 `bench tune --final-test` picks (2, 3, 4: after the tuning seeds 0, 1) with
 `bench train`, and tested with `bench evaluate` (10 episodes per seed); its committed
 episodes table is results/final-test/ppo-Hopper-v5/tables/episodes.csv (commands in
-../ppo-Hopper-v5/README.md). This script copies those episodes into
-../ppo-Hopper-v5/test_rewards.csv in the layout `bench tune --final-test` writes, loads
+reports/tune/ppo-Hopper-v5/README.md). This script copies those episodes into
+reports/tune/ppo-Hopper-v5/test_rewards.csv in the layout `bench tune --final-test` writes, loads
 everything into an in-memory Optuna study (same parameters, values, states and final
 test summary, bench.tune.final.summary) and writes the tables with the function
 `bench tune --tables` uses (bench.tune.report.write_env_tables) and summary.md with
 the study report's summary writer, so the committed files have the current format
 and name their source.
 
-    python reports/tune/Hopper-v5/regenerate.py
+    python scripts/tune/Hopper-v5/regenerate.py
 """
 
 from __future__ import annotations
@@ -35,9 +35,9 @@ from bench.tune.final import FINAL_ATTR, summary
 from bench.tune.report import _write_summary, write_env_tables
 from bench.tune.space import decode_params, load_space
 
-HERE = Path(__file__).resolve().parent
-STUDY = HERE.parent / "ppo-Hopper-v5"
-REPO = HERE.parents[2]
+REPO = Path(__file__).resolve().parents[3]  # this script is scripts/tune/Hopper-v5/regenerate.py
+REPORT = REPO / "reports" / "tune" / "Hopper-v5"  # the per-env tables it writes
+STUDY = REPORT.parent / "ppo-Hopper-v5"
 FINAL = REPO / "results" / "final-test" / "ppo-Hopper-v5"  # bench train --seeds 2-4 + bench evaluate
 
 
@@ -106,7 +106,7 @@ def write_summary(study, trials) -> Path:
 if __name__ == "__main__":
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study, trials = rebuild()
-    written = write_env_tables([study], "Hopper-v5", HERE,
+    written = write_env_tables([study], "Hopper-v5", REPORT,
                                f"{STUDY.relative_to(REPO)} (trials.csv, best.yaml; the journal was not committed; "
                                f"final test: test_rewards.csv from {FINAL.relative_to(REPO)}, bench train + "
                                f"bench evaluate)")

@@ -8,8 +8,8 @@ each side's seeds, `bench.report.stats.per_task`). A pair is "separated" only wh
 lies above (or below) 0.5. Nothing is trained or evaluated.
 
 Usage, from the repository root:
-    python reports/compare_presets.py --seed 002      # reports/seed002/{report,tuned/report} -> tuned/compare.md
-    python reports/compare_presets.py --seed 001 [--base DIR] [--tuned DIR] [--out FILE]
+    python scripts/compare_presets.py --seed 002      # reports/seed002/{report,tuned/report} -> tuned/compare.md
+    python scripts/compare_presets.py --seed 001 [--base DIR] [--tuned DIR] [--out FILE]
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tuned", type=Path, help="the tuned campaign's report (default reports/seed<N>/tuned/report)")
     ap.add_argument("--out", type=Path, help="Markdown to write (default reports/seed<N>/tuned/compare.md)")
     args = ap.parse_args(argv)
-    command = shlex.join(["python", "reports/compare_presets.py", *(sys.argv[1:] if argv is None else argv)])
+    command = shlex.join(["python", "scripts/compare_presets.py", *(sys.argv[1:] if argv is None else argv)])
     root = Path(f"reports/seed{args.seed}")
     args.base = args.base or root / "report"
     args.tuned = args.tuned or root / "tuned" / "report"

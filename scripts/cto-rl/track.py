@@ -11,7 +11,7 @@ kernels too); ``residual`` is kept as the run trained it (it changes the actions
 inputs: the level a policy that never imitated reaches.
 
 Usage (from a checkout of the suite, its root on PYTHONPATH):
-  python reports/cto-rl/track.py --runs DIR [--heights 0,0.1,0.2,0.3] [--episodes 10] --out DIR
+  python scripts/cto-rl/track.py --runs DIR [--heights 0,0.1,0.2,0.3] [--episodes 10] --out DIR
 writes track_episodes.csv and track.{csv,md} (per run: mean over episodes).
 """
 

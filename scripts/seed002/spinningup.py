@@ -32,7 +32,8 @@ import numpy as np
 import pandas as pd
 
 REPO = "/work/.mirror/openai+spinningup/repo"
-HERE = os.path.dirname(os.path.abspath(__file__))
+REPORT = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                      "reports", "seed002")  # spinningup.{csv,md} go there
 STEPS = [100_000, 200_000, 300_000, 500_000, 1_000_000, 3_000_000]
 MAX_TICK_RESIDUAL_PX = 0.5
 SVG = "{http://www.w3.org/2000/svg}"
@@ -297,7 +298,7 @@ def write_note(path, commit, df, ck, cross):
              "10k steps. Curves = mean over seeds (std-dev band shaded); the 2020 bench.rst adds "
              "that curves are smoothed over a window of 11 epochs.\n")
     L.append("## Method and verified precision\n")
-    L.append("`reports/seed002/spinningup.py` parses each SVG (stdlib XML + numpy), takes tick "
+    L.append("`scripts/seed002/spinningup.py` parses each SVG (stdlib XML + numpy), takes tick "
              "labels from matplotlib's XML comments and tick positions from the grid lines, "
              "applies the axis multiplier comment (`1e6` on x), and fits a linear pixel<->data "
              "map per axis (5-6 x ticks, 5-7 y ticks). "
@@ -365,7 +366,7 @@ def write_note(path, commit, df, ck, cross):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repo", default=REPO, help="openai/spinningup git dir (bare ok)")
-    ap.add_argument("--out", default=HERE, help="output folder")
+    ap.add_argument("--out", default=REPORT, help="output folder")
     args = ap.parse_args(argv)
 
     commit = head_commit(args.repo)

@@ -5,7 +5,7 @@
 # Training from the clean campaign worktree (its commit), evaluation from a clean checkout of the
 # evaluating commit (EVAL), 2 processes at a time:
 #   V1=rsi S1="--set rsi=true" V2=wide S2="--set k_pose=0.5 ..." EVAL=/tmp/h8-eval \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/extend_1M.sh > /work/main/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
+#     nohup nice -n 10 sh /work/main/scripts/cto-rl/extend_1M.sh > /work/main/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
 # (rsi and wide were extended with the same commands written out by hand: results/cto-rl/extend.log,
 # analyze_1M.log.)
 R=${R:-/work/main/results/cto-rl/ablation}

@@ -3,7 +3,7 @@
 # (session of 2026-12-13). Run from a clean checkout of the evaluating commit (recorded in
 # reports/cto-rl/README.md), 2 processes at most at any time:
 #   cd <checkout> && RES=/work/main/results/cto-rl REP=/work/main/reports/cto-rl \
-#     nohup nice -n 10 sh /work/main/reports/cto-rl/analyze_seed0.sh > /work/main/results/cto-rl/analyze.log 2>&1 &
+#     nohup nice -n 10 sh /work/main/scripts/cto-rl/analyze_seed0.sh > /work/main/results/cto-rl/analyze.log 2>&1 &
 # 40 episodes per height and run: Wilson 95 % half-width <= 14.8 % per height and method (n = 1 seed).
 RES=${RES:-results/cto-rl}
 REP=${REP:-reports/cto-rl}

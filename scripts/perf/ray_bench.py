@@ -4,7 +4,7 @@ Timing harness (not a command users run, so not in the package). Each measuremen
 wall time of one `bench grid` command in a fresh folder, imports and Ray connection included.
 Order: local, ray(2 CPUs), ray(2 CPUs), local (ABBA), then ray(1 CPU) on a 1-CPU head.
 Writes reports/perf/ray.json (ray.md is written by hand from it).  Run from the repository root:
-    python reports/perf/ray_bench.py [--timesteps 8192]
+    python scripts/perf/ray_bench.py [--timesteps 8192]
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+REPORT = Path(__file__).resolve().parents[2] / "reports" / "perf"  # where ray.json goes
 
 
 def free_port() -> int:
@@ -104,7 +104,7 @@ def main() -> None:
               "cpu_count": os.cpu_count(), "runs": rows,
               "ray2_over_local": round(mean("ray2") / mean("local"), 3),
               "ray1_over_ray2_speedup": round(mean("ray1") / mean("ray2"), 3)}
-    (HERE / "ray.json").write_text(json.dumps(result, indent=2) + "\n")
+    (REPORT / "ray.json").write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))
 
 

@@ -5,7 +5,7 @@ A variant is named by the folder above the env folder in each row's run_dir
 (.../ablation/<variant>/<env>/<algo>/seed<k>; .../campaign/<env>/<algo>/seed<k> -> campaign-<algo>),
 with the run's step count (manifest) appended, e.g. rsi@503808.
 
-  python reports/cto-rl/variants.py --episodes A.csv [B.csv ...] --out DIR
+  python scripts/cto-rl/variants.py --episodes A.csv [B.csv ...] --out DIR
 writes variants.csv (tidy: variant, height, successes, episodes, rate, lo, hi) and variants.md
 (one row per height, one column per variant: successes/episodes [lo, hi] in %).
 """

@@ -6,7 +6,7 @@
 # (finished cells are skipped, interrupted ones resume from their checkpoints).
 # Run from a clean checkout (worktree) of the commit recorded in reports/cto-rl/README.md:
 #   T=2000000 OUT=/work/main/results/cto-rl/campaign REPORT=/work/main/reports/cto-rl/campaign \
-#     nohup nice -n 10 sh reports/cto-rl/campaign.sh > /work/main/results/cto-rl/campaign.log 2>&1 &
+#     nohup nice -n 10 sh scripts/cto-rl/campaign.sh > /work/main/results/cto-rl/campaign.log 2>&1 &
 
 T=${T:-2000000}
 OUT=${OUT:-results/cto-rl/campaign}
