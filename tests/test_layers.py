@@ -2,6 +2,7 @@
 new violation: every test run (and so CI) runs import-linter's contracts, and a copy of the
 packages with an upward import, an import of bench from envs and a new cycle breaks all three."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -14,7 +15,7 @@ LINT = "import sys; from importlinter.cli import lint_imports_command; sys.exit(
 def _lint(root: Path) -> subprocess.CompletedProcess:
     """``lint-imports`` on the packages under ``root`` with ``root``'s pyproject.toml (this Python)."""
     return subprocess.run([sys.executable, "-c", LINT, "--config", str(root / "pyproject.toml"), "--no-cache",
-                           "--no-logo"], cwd=root, env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+                           "--no-logo"], cwd=root, env={**os.environ, "PYTHONPATH": str(root)},
                           capture_output=True, text=True, timeout=120)
 
 

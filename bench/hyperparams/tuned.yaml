@@ -3,7 +3,7 @@
 # Layering: each algorithm's class defaults (SB3 / sb3-contrib / bench.algos.vpg)
 # <- `algos.<algo>` here (every env) <- `envs.<env>.<algo>` here <- --hyperparams FILE
 # <- --set key=value.  Keys are the algorithm's constructor arguments plus the
-# suite keys documented in bench/config.py (n_envs, normalize, norm_reward, policy,
+# suite keys documented in bench/config/schema.py (n_envs, normalize, norm_reward, policy,
 # net_arch, activation_fn, log_std_init, ortho_init, learning_rate_schedule,
 # noise_type, noise_std).
 #

@@ -3,15 +3,9 @@
 Every function takes tidy DataFrames or score matrices and returns a tidy
 DataFrame; nothing here plots or writes files.
 
-Reproducibility.  rliable 1.2's ``StratifiedBootstrap`` draws its resampling
-indices from NumPy's *global* RNG (``np.random.choice``), so its
-``random_state`` argument does not fix them.  Each interval estimate is
-therefore computed inside :func:`seeded`, which seeds the global RNG with
-``seed`` and restores the previous state afterwards, separately for every
-algorithm (or pair, or curve): adding an algorithm to a report does not change
-the intervals of the others, and ``np.random.seed(seed)`` followed by
-``rliable.library.get_interval_estimates({algo: scores}, ...)`` reproduces any
-one of them exactly.
+Reproducibility: every interval estimate is computed inside :func:`bench.report.bootstrap.seeded`,
+separately for every algorithm (or pair, or curve), so adding an algorithm to a report does not
+change the intervals of the others (why, and how to reproduce one: :mod:`bench.report.bootstrap`).
 
 Intervals are 95 % percentile intervals throughout.
 
