@@ -30,11 +30,11 @@ below are re-exported here, where they were before the split.
 
 from __future__ import annotations
 
-from bench.record.captions import _font, caption, tile, word_gap  # noqa: F401
-from bench.record.clips import (GIF_FPS, GIF_WIDTH, Clip, ClipWriter, _alive, _numbered, _temp_name,  # noqa: F401
-                                _with, check_out, gif_frame_ms, gif_step, out_target, sweep_stale_temps)
+from bench.record.captions import caption, tile, word_gap  # noqa: F401
+from bench.record.clips import (GIF_FPS, GIF_WIDTH, Clip, ClipWriter, check_out, gif_frame_ms, gif_step,  # noqa: F401
+                                numbered_stems, out_target, sweep_stale_temps, with_ext)
 from bench.record.frames import (BLOCK_VISUAL_HALF_Y, SIZE, EnvFrames, FrameRecorder, MujocoFrames,  # noqa: F401
                                  frame_source, laikago_camera, render_mode_for)
-from bench.record.gl import GL_BACKENDS, _probe_backend, choose_mujoco_gl, prepare_headless  # noqa: F401
+from bench.record.gl import GL_BACKENDS, choose_mujoco_gl, prepare_headless  # noqa: F401
 from bench.record.buffer import record_buffer  # noqa: F401
 from bench.record.run import _out_stems, clip_name, parse_sets, record_run  # noqa: F401

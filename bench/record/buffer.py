@@ -11,7 +11,7 @@ import numpy as np
 
 from bench.errors import UserError
 from bench.record.captions import caption, tile
-from bench.record.clips import GIF_WIDTH, Clip, ClipWriter, _numbered, _with, out_target
+from bench.record.clips import GIF_WIDTH, Clip, ClipWriter, numbered_stems, with_ext, out_target
 from bench.record.frames import SIZE, FrameRecorder, frame_source
 from bench.record.gl import prepare_headless
 
@@ -40,7 +40,7 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
     ensure_writable_dir(folder)
     stages = list(range(n)) if stage is None else [stage]
     names = [f"{buf.task}-stage{k}-height{buf.heights[k]:g}" for k in stages]
-    stems = [folder / name for name in names] if base is None else _numbered(base, [f"stage{k}" for k in stages])
+    stems = [folder / name for name in names] if base is None else numbered_stems(base, [f"stage{k}" for k in stages])
     tile_size = size  # a grid tiles 3 x 3 frames of this size
     env = buf.make_env()
     fps = float(env.unwrapped.metadata.get("render_fps") or 30)
@@ -90,8 +90,8 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
             raise
         paths = w.close()
         info = {**common, "stages": [meta(k) for k in stages], "frames": w.n, "layout": "3 columns, stage order"}
-        atomic_write_json(_with(stem, ".json"), info)
-        return [Clip(paths + [_with(stem, ".json")], w.n, info)]
+        atomic_write_json(with_ext(stem, ".json"), info)
+        return [Clip(paths + [with_ext(stem, ".json")], w.n, info)]
     for k, stem in zip(stages, stems):
         w = ClipWriter(stem, fps, gif=gif)
         try:
@@ -102,6 +102,6 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
             raise
         paths = w.close()
         info = {**common, **meta(k)}
-        atomic_write_json(_with(stem, ".json"), info)
-        clips.append(Clip(paths + [_with(stem, ".json")], w.n, info))
+        atomic_write_json(with_ext(stem, ".json"), info)
+        clips.append(Clip(paths + [with_ext(stem, ".json")], w.n, info))
     return clips

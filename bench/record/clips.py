@@ -18,7 +18,7 @@ GIF_FPS = 12.5
 
 
 # ------------------------------------------------------------------------------- clips
-def _with(stem: Path, ext: str) -> Path:
+def with_ext(stem: Path, ext: str) -> Path:
     """``stem`` + ``ext`` (stems may hold dots, e.g. height0.4, that with_suffix would cut)."""
     return stem.with_name(stem.name + ext)
 
@@ -75,7 +75,7 @@ class ClipWriter:
     def __init__(self, stem: Path, fps: float, gif: bool = True, gif_width: int = GIF_WIDTH):
         import imageio.v2 as iio
 
-        self.mp4, self.gif = _with(stem, ".mp4"), (_with(stem, ".gif") if gif else None)
+        self.mp4, self.gif = with_ext(stem, ".mp4"), (with_ext(stem, ".gif") if gif else None)
         self.fps, self.gif_width, self.n = float(fps), gif_width, 0
         self.k = gif_step(fps)
         self.gif_frames: list = []
@@ -149,7 +149,7 @@ def out_target(out: Path | None, default: Path) -> tuple[Path, Path | None]:
     return folder, None
 
 
-def _numbered(base: Path, names: list[str]) -> list[Path]:
+def numbered_stems(base: Path, names: list[str]) -> list[Path]:
     """One stem per clip: ``base`` itself for one clip, else ``base-<name>`` for each."""
     return [base] if len(names) == 1 else [base.with_name(f"{base.name}-{n}") for n in names]
 

@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 
 from bench.errors import UserError
-from bench.record.gl import _INSTALL
+from bench.record.gl import INSTALL
 
 SIZE = (320, 240)  # width, height of a clip
 #: the Laikago block spans the lane (+-5 m) in the physics; drawn +-0.6 m so that a side camera is not inside it
@@ -63,8 +63,8 @@ class MujocoFrames:
         except Exception as exc:  # noqa: BLE001 - e.g. mujoco.FatalError: no OpenGL context
             gl = os.environ.get("MUJOCO_GL") or "unset"
             raise UserError(f"MuJoCo cannot render offscreen (MUJOCO_GL={gl}: {str(exc)[:100]}); set MUJOCO_GL=egl "
-                            f"or osmesa before Python starts, after `{_INSTALL['egl']}` or "
-                            f"`{_INSTALL['osmesa']}`") from None
+                            f"or osmesa before Python starts, after `{INSTALL['egl']}` or "
+                            f"`{INSTALL['osmesa']}`") from None
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
             self.renderer.scene.flags[flag] = 0
         self.cam = mujoco.MjvCamera()

@@ -13,7 +13,8 @@ from typing import Callable
 from bench.errors import UserError
 
 GL_BACKENDS = ("egl", "osmesa")
-_INSTALL = {"egl": "apt-get install libegl1 libgl1-mesa-dri", "osmesa": "apt-get install libosmesa6"}
+#: what to install for each headless backend (named in the errors)
+INSTALL = {"egl": "apt-get install libegl1 libgl1-mesa-dri", "osmesa": "apt-get install libosmesa6"}
 #: a context alone is not enough (GLFW without a display only warns): draw one frame
 _PROBE = ("import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); "
           "r.render(); print('GL-OK', flush=True)")
@@ -52,7 +53,7 @@ def choose_mujoco_gl(probe: Callable[[str], str | None] = _probe_backend) -> str
         except Exception as exc:  # noqa: BLE001 - any failure means: no usable context in this process
             raise UserError(f"MuJoCo cannot render in this process (MUJOCO_GL={chosen or 'unset'}: "
                             f"{type(exc).__name__}: {str(exc)[:120]}); set MUJOCO_GL=egl (or osmesa) before "
-                            f"Python starts, after `{_INSTALL['egl']}` or `{_INSTALL['osmesa']}`") from None
+                            f"Python starts, after `{INSTALL['egl']}` or `{INSTALL['osmesa']}`") from None
         return chosen or "glfw"
     candidates = (chosen,) if chosen else GL_BACKENDS
     errors = {}
@@ -65,9 +66,9 @@ def choose_mujoco_gl(probe: Callable[[str], str | None] = _probe_backend) -> str
             return name
         errors[name] = why
     tried = "; ".join(f"{k}: {v}" for k, v in errors.items())
-    hint = (f"install EGL (`{_INSTALL['egl']}`) or OSMesa (`{_INSTALL['osmesa']}`) and unset MUJOCO_GL"
+    hint = (f"install EGL (`{INSTALL['egl']}`) or OSMesa (`{INSTALL['osmesa']}`) and unset MUJOCO_GL"
             if not chosen else f"unset MUJOCO_GL to try {' then '.join(GL_BACKENDS)}"
-                               + (f", or `{_INSTALL[chosen]}`" if chosen in _INSTALL else ""))
+                               + (f", or `{INSTALL[chosen]}`" if chosen in INSTALL else ""))
     raise UserError(f"no headless OpenGL backend for MuJoCo rendering ({tried}); {hint}")
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from bench.errors import UserError
 from bench.record.captions import caption
-from bench.record.clips import Clip, ClipWriter, _numbered, _with, out_target
+from bench.record.clips import Clip, ClipWriter, numbered_stems, with_ext, out_target
 from bench.record.frames import SIZE, FrameRecorder, frame_source, render_mode_for
 from bench.record.gl import prepare_headless
 
@@ -43,7 +43,7 @@ def _out_stems(out: Path | None, run_dir: Path, seed: int, episodes: int, sets: 
     """One file stem per episode: ``--out`` a folder (default ``<run>/videos``) or a ``.mp4``/``.gif`` file."""
     folder, base = out_target(out, run_dir / "videos")
     if base is not None:
-        return _numbered(base, [f"ep{i}" for i in range(episodes)])
+        return numbered_stems(base, [f"ep{i}" for i in range(episodes)])
     return [folder / clip_name(seed + i, sets) for i in range(episodes)]
 
 
@@ -119,6 +119,6 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
                 "seed": run.manifest["seed"], "reset_seed": seed + i, "options": options, **row,
                 "frames": writers[i].n, "fps": fps, "size": list(size), "gif_every": writers[i].k,
                 "backend": backend, "files": [p.name for p in paths]}
-        atomic_write_json(_with(stems[i], ".json"), info)
-        clips.append(Clip(paths + [_with(stems[i], ".json")], writers[i].n, info))
+        atomic_write_json(with_ext(stems[i], ".json"), info)
+        clips.append(Clip(paths + [with_ext(stems[i], ".json")], writers[i].n, info))
     return clips

@@ -35,7 +35,7 @@ def seeded(seed: int) -> Iterator[None]:
         np.random.set_state(state)
 
 
-def _interval(scores, func, reps: int, seed: int):
+def interval(scores, func, reps: int, seed: int):
     """Point estimate and (lower, upper) of ``func`` by rliable's stratified bootstrap.
 
     ``scores``: an array (runs x tasks x ...) for ``StratifiedBootstrap``, or a

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from bench.report import metrics as M
-from bench.report.bootstrap import _interval
+from bench.report.bootstrap import interval
 
 
 def success_curves(curves):
@@ -84,7 +84,7 @@ def curve_intervals(aligned, stat: str = "iqm", reps: int = 2000, seed: int = 0)
         wide = g.pivot(index="seed", columns="timesteps", values="return")
         arr = wide.to_numpy(dtype=float)[:, None, :]  # (seeds, 1 task, steps)
         if arr.shape[0] > 1:
-            point, ci = _interval(arr, func, reps, seed)
+            point, ci = interval(arr, func, reps, seed)
             lo, hi = ci[0], ci[1]
         else:
             point, lo, hi = func(arr), np.full(arr.shape[2], np.nan), np.full(arr.shape[2], np.nan)

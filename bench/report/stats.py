@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from bench.report import metrics as M
-from bench.report.bootstrap import CONFIDENCE, _interval, seeded  # noqa: F401 (CONFIDENCE, seeded: re-exported)
+from bench.report.bootstrap import CONFIDENCE, interval, seeded  # noqa: F401 (CONFIDENCE, seeded: re-exported)
 from bench.report.curves import align_curves, curve_intervals, success_curves  # noqa: F401
 from bench.report.summaries import episode_summary, score_summary, success_by_parameter, success_overall  # noqa: F401
 
@@ -134,7 +134,7 @@ def aggregate_metrics(score_dict: dict, reps: int = 50000, seed: int = 0):
 
     rows = []
     for algo, scores in score_dict.items():
-        point, ci = _interval(scores, M.aggregates, reps, seed)
+        point, ci = interval(scores, M.aggregates, reps, seed)
         for i, name in enumerate(M.AGGREGATE_METRICS):
             rows.append(dict(algo=algo, metric=name, estimate=point[i], lower=ci[0, i], upper=ci[1, i],
                              n_runs=scores.shape[0], n_tasks=scores.shape[1], reps=reps))
@@ -153,7 +153,7 @@ def probability_of_improvement(score_dict: dict, reps: int = 2000, seed: int = 0
     rows = []
     for i, x in enumerate(algos):
         for y in algos[i + 1:]:
-            point, ci = _interval([score_dict[x], score_dict[y]], M.probability_of_improvement, reps, seed)
+            point, ci = interval([score_dict[x], score_dict[y]], M.probability_of_improvement, reps, seed)
             rows.append(dict(algo_x=x, algo_y=y, estimate=float(point), lower=float(ci.ravel()[0]),
                              upper=float(ci.ravel()[1]), reps=reps, n_x=score_dict[x].shape[0],
                              n_y=score_dict[y].shape[0]))
@@ -178,14 +178,14 @@ def per_task(scores, reps: int = 2000, seed: int = 0):
         mats = {a: gg.sort_values("seed")["score"].to_numpy(dtype=float)[:, None]
                 for a, gg in g.groupby("algo", sort=True)}
         for a, m in mats.items():
-            point, ci = _interval(m, M.aggregates, reps, seed)
+            point, ci = interval(m, M.aggregates, reps, seed)
             rows.append(dict(env=env, algo=a, n_runs=m.shape[0], mean=point[i_mean], lower=ci[0, i_mean],
                              upper=ci[1, i_mean], iqm=point[i_iqm], iqm_lower=ci[0, i_iqm],
                              iqm_upper=ci[1, i_iqm], min=float(m.min()), max=float(m.max())))
         order = sorted(mats, key=lambda a: -float(mats[a].mean()))
         for i, x in enumerate(order):
             for y in order[i + 1:]:
-                point, ci = _interval([mats[x], mats[y]], M.probability_of_improvement, reps, seed)
+                point, ci = interval([mats[x], mats[y]], M.probability_of_improvement, reps, seed)
                 pairs.append(dict(env=env, algo_x=x, algo_y=y, estimate=float(point), lower=float(ci.ravel()[0]),
                                   upper=float(ci.ravel()[1]), n_x=mats[x].shape[0], n_y=mats[y].shape[0]))
     metrics = pd.DataFrame(rows, columns=["env", "algo", "n_runs", "mean", "lower", "upper", "iqm", "iqm_lower",
@@ -228,7 +228,7 @@ def performance_profiles(score_dict: dict, taus=None, reps: int = 2000, seed: in
     taus = np.asarray(taus, dtype=float)
     frames = []
     for algo, scores in score_dict.items():
-        point, ci = _interval(scores, lambda s: M.score_distribution(s, taus), reps, seed)
+        point, ci = interval(scores, lambda s: M.score_distribution(s, taus), reps, seed)
         frames.append(pd.DataFrame(dict(algo=algo, tau=taus, fraction=point, lower=ci[0], upper=ci[1], reps=reps)))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
         columns=["algo", "tau", "fraction", "lower", "upper", "reps"])

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bench.record.clips import _with
+from bench.record.clips import with_ext
 from bench.record.run import clip_name, record_run
 
 
@@ -47,14 +47,14 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
         run_dir = Path(rep.runs_dir) / p["run_dir"]
         src = run_dir / "videos" / name
         dest = out_dir / "videos" / p["env"] / f"{p['algo']}-seed{p['seed']}"
-        if not _with(src, ".mp4").is_file() and record:
-            record_run(run_dir, episodes=1, out=_with(dest, ".mp4"))
-        elif _with(src, ".mp4").is_file():
+        if not with_ext(src, ".mp4").is_file() and record:
+            record_run(run_dir, episodes=1, out=with_ext(dest, ".mp4"))
+        elif with_ext(src, ".mp4").is_file():
             dest.parent.mkdir(parents=True, exist_ok=True)
             for ext in (".mp4", ".gif", ".json"):
-                if _with(src, ext).is_file():
-                    shutil.copyfile(_with(src, ext), _with(dest, ext))
-        if _with(dest, ".mp4").is_file():
+                if with_ext(src, ext).is_file():
+                    shutil.copyfile(with_ext(src, ext), with_ext(dest, ext))
+        if with_ext(dest, ".mp4").is_file():
             shown.append((p, dest))
         else:
             missing.append(p)
@@ -69,7 +69,7 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
         for p, dest in [(p, d) for p, d in shown if p["env"] == env]:
             rel = dest.relative_to(out_dir).as_posix()
             label = f"{p['algo']} (seed {p['seed']}, score {p['score']:.1f})"
-            gif_file = _with(dest, ".gif")
+            gif_file = with_ext(dest, ".gif")
             if gif_file.is_file():
                 md.append(f"[![{label}]({rel}.gif)]({rel}.mp4) ")
                 data = base64.b64encode(gif_file.read_bytes()).decode()

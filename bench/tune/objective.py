@@ -44,7 +44,7 @@ import numpy as np
 
 from bench import __version__
 from bench.tune.lockstep import Lockstep, aggregate  # noqa: F401 (re-exported)
-from bench.tune.seeds import SeedPool, _reason, run_seeds  # noqa: F401 (SeedPool: re-exported)
+from bench.tune.seeds import SeedPool, error_reason, run_seeds  # noqa: F401 (SeedPool: re-exported)
 from bench.tune.settings import (SURPLUS_ATTR, SeedProcessDied, SurplusTrial, TrialError,  # noqa: F401
                                  TuneSettings)
 from bench.tune.space import Space, suggest
@@ -104,13 +104,13 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
                 raise optuna.TrialPruned(f"diverged: {exc}")
             if isinstance(exc, KeyboardInterrupt):
                 raise exc
-            trial.set_user_attr("fail_reason", _reason(exc))
+            trial.set_user_attr("fail_reason", error_reason(exc))
             if isinstance(exc, SeedProcessDied) and exc.by_signal:
                 if requeue_once(trial, f"seed process killed by signal {-exc.exitcode}"):
                     trial.set_user_attr("requeued", True)
             tb = getattr(exc, "remote_traceback", None) or "".join(traceback.format_exception(exc))
             trial.set_user_attr("traceback", tb[-4000:])
-            raise TrialError(_reason(exc)) from exc
+            raise TrialError(error_reason(exc)) from exc
         value = lock.objective
         if value is None:
             trial.set_user_attr("fail_reason", "no evaluation happened (is --eval-freq 0 or > --timesteps?)")

@@ -19,7 +19,7 @@ from bench.tune.lockstep import Lockstep
 from bench.tune.settings import SeedProcessDied, TrialError, TuneSettings
 
 
-def _reason(exc: BaseException) -> str:
+def error_reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"[:500]
 
 
@@ -66,7 +66,7 @@ def _seed_process(conn) -> None:
             except Exception:  # noqa: BLE001 - an exception that does not pickle travels as text
                 payload = None
             try:
-                conn.send(("error", payload, _reason(exc), traceback.format_exc()))
+                conn.send(("error", payload, error_reason(exc), traceback.format_exc()))
             except (BrokenPipeError, EOFError, OSError):
                 return
 
@@ -165,7 +165,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                 else:
                     exc = _remote_error(*msg[1:])
                     errors.append((i, exc))
-                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "failed", "error": _reason(exc)}
+                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "failed", "error": error_reason(exc)}
                     lock.stop_all()
                 lock.done(i)
             for i in active:
@@ -190,7 +190,7 @@ def _run_in_threads(settings: TuneSettings, hp: dict[str, Any], number: int, loc
             infos[i] = _info(result)
         except BaseException as exc:  # noqa: BLE001 - re-raised by the caller
             errors.append((i, exc))
-            infos[i] = {"run_dir": str(run_dir), "status": "failed", "error": _reason(exc)}
+            infos[i] = {"run_dir": str(run_dir), "status": "failed", "error": error_reason(exc)}
             lock.stop_all()
         finally:
             lock.done(i)
