@@ -46,9 +46,8 @@ from bench.io import ensure_writable_dir, read_json
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
 from bench.sweep import MAX_SWEEP_VALUES, check_sweep, parse_sweep  # noqa: F401 - public here too
-from bench.tables import budget_table, staged, write_tables
+from bench.tables import TEST_SEED_BASE, budget_table, staged, write_tables
 
-TEST_SEED_BASE = 1_000_000
 FIXED_COLUMNS = ["env", "algo", "seed", "run_dir", "episode", "return", "length", "distance"]
 COUNTED_STATUSES = ("complete", "stopped")
 """Run statuses whose final model counts, in ``bench evaluate`` and ``bench report`` alike:

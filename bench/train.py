@@ -38,16 +38,15 @@ from bench.config import RunSpec, model_kwargs
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir
 from bench.paths import shown_path
+from bench.preflight import MANIFEST, check_spec as _check_spec, exists_error as _exists_error  # noqa: F401
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
-from bench.train_checks import (MANIFEST, _check_resumable, _check_spec, _check_tensorboard,  # noqa: F401
-                                _exists_error, _first_missing, _jsonish, _prepare_run_dir, _remove_created,
-                                _remove_empty_parents, rounded_budget)
+from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
+                                _remove_created, _remove_empty_parents, rounded_budget)
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 
-__all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget",
-           "parse_seeds", "train_many", "train_specs"]
+__all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget"]
 
 EVAL_SEED_OFFSET = 10_000
 DEFAULT_CHECKPOINT_FREQ = 50_000  # steps between checkpoints when evaluation is off
@@ -360,8 +359,3 @@ def _tensorboard_dir(run_dir: Path) -> str:
     """``<run>/tensorboard`` for SB3's ``tensorboard_log`` (``tensorboard --logdir <out>`` shows every run)."""
     return str(run_dir / "tensorboard")
 
-
-# ----------------------------------------------------------------------- many seeds
-# The pool lives in bench.grid.pool (one process per run, a dead worker fails only its run);
-# re-exported here so `from bench.train import train_specs, parse_seeds` keeps working.
-from bench.grid.pool import parse_seeds, train_many, train_specs  # noqa: E402,F401

@@ -1,8 +1,8 @@
-"""What :func:`bench.train.train` checks before it builds anything, and its run folder's
-preparation and clean-up: the spec's names, budgets and ranges, a folder that exists
-(``--resume`` / ``--force``, what the message advises), whether an old run can be resumed to this
-spec, and the folders a failed build made, removed again.  Split from bench/train.py; every name
-is importable from :mod:`bench.train` too.
+"""What :func:`bench.train.train` checks about its run folder before it builds anything, and the
+folders a failed build made, removed again: whether an old run can be resumed to this spec
+(``--resume`` / ``--force``), the step count a budget ends on, and the clean-up.  The spec's own
+checks are :mod:`bench.preflight`.  Split from bench/train.py; every name is importable from
+:mod:`bench.train` too.
 """
 
 from __future__ import annotations
@@ -12,12 +12,11 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from bench.config import RunSpec, resolve_hyperparams
+from bench.config import RunSpec
 from bench.errors import UserError
 from bench.io import read_json
-from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
-
-MANIFEST = "manifest.json"
+from bench.preflight import MANIFEST, exists_error as _exists_error
+from bench.registry import AlgoEntry
 
 
 def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
@@ -25,32 +24,6 @@ def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
     ``n_steps * n_envs`` for on-policy algorithms, whole vector steps of ``n_envs`` otherwise."""
     chunk = int(hp["n_envs"]) * (int(hp.get("n_steps") or 1) if algo.kind == "on_policy" else 1)
     return math.ceil(timesteps / chunk) * chunk
-
-
-def _check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
-    algo = get_algo(spec.algo)
-    env = get_env(spec.env)
-    algo.check_env(env)
-    if not isinstance(spec.timesteps, int) or spec.timesteps <= 0:
-        raise UserError(f"--timesteps must be a positive integer, got {spec.timesteps}")
-    if spec.eval_freq is not None and spec.eval_freq < 0:
-        raise UserError(f"--eval-freq must be >= 0 (0 disables evaluation), got {spec.eval_freq}")
-    if spec.eval_episodes is not None and spec.eval_episodes <= 0:
-        raise UserError(f"--eval-episodes must be positive, got {spec.eval_episodes}")
-    if spec.checkpoint_freq is not None and spec.checkpoint_freq < 0:
-        raise UserError(f"--checkpoint-freq must be >= 1 step (0 turns step checkpoints off), "
-                        f"got {spec.checkpoint_freq}")
-    if not (isinstance(spec.checkpoint_minutes, (int, float)) and 0 <= spec.checkpoint_minutes < math.inf):
-        raise UserError(f"--checkpoint-minutes must be a finite number >= 0 (0 turns clock checkpoints off), "
-                        f"got {spec.checkpoint_minutes}")
-    if spec.seed < 0:
-        raise UserError(f"--seed must be >= 0, got {spec.seed}")
-    if not isinstance(spec.torch_threads, int) or spec.torch_threads < 1:
-        raise UserError(f"--threads must be an integer >= 1 (torch threads of the run), got {spec.torch_threads}")
-    hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
-    if spec.tensorboard:
-        _check_tensorboard()
-    return env, algo, hp
 
 
 def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
@@ -75,28 +48,6 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
     except (OSError, ValueError) as exc:
         raise UserError(f"cannot resume: {manifest_path} is unreadable ({exc}); use --force") from None
     return old, _check_resumable(old, spec, algo, hp, run_dir)
-
-
-def _exists_error(run_dir: Path) -> UserError:
-    """The one message for a run folder that exists without --resume/--force: it says
-    what each of the two flags would do with this folder."""
-    status, m = "", None
-    if (run_dir / MANIFEST).is_file():
-        try:
-            m = read_json(run_dir / MANIFEST)
-            status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
-        except (OSError, ValueError, AttributeError):
-            m, status = None, " (unreadable manifest)"
-    force = "--force to delete it and start again from step 0"
-    if not isinstance(m, dict):
-        advice = f"pass {force} (--resume needs a readable manifest)"
-    elif m.get("status") == "complete":
-        advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
-    elif (run_dir / "checkpoints" / "model.zip").is_file():
-        advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
-    else:
-        advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
-    return UserError(f"run folder '{run_dir}' already exists{status}; {advice}")
 
 
 def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: dict[str, Any],
@@ -132,15 +83,6 @@ def _jsonish(v: Any) -> Any:
 
     return json.loads(json.dumps(v, default=str))
 
-
-
-def _check_tensorboard() -> None:
-    """A one-line error when SB3's TensorBoard output cannot work."""
-    import importlib.util
-
-    if importlib.util.find_spec("tensorboard") is None:
-        raise UserError("--tensorboard needs the tensorboard package; install it with "
-                        "`pip install tensorboard` (or `pip install -e .[tensorboard]`)")
 
 
 def _first_missing(path: Path) -> Path | None:

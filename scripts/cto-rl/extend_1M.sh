@@ -5,10 +5,10 @@
 # Training from the clean campaign worktree (its commit), evaluation from a clean checkout of the
 # evaluating commit (EVAL), 2 processes at a time:
 #   V1=rsi S1="--set rsi=true" V2=wide S2="--set k_pose=0.5 ..." EVAL=$MAIN/../h8-eval \
-#     nohup nice -n 10 sh $MAIN/reports/cto-rl/extend_1M.sh > $MAIN/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
+#     nohup nice -n 10 sh $MAIN/scripts/cto-rl/extend_1M.sh > $MAIN/results/cto-rl/extend.<V1>-<V2>.log 2>&1 &
 # (rsi and wide were extended with the same commands written out by hand: results/cto-rl/extend.log,
 # analyze_1M.log.)
-MAIN=${MAIN:-$(cd "$(dirname "$0")/../.." && pwd)}  # the main checkout (this script is in its reports/cto-rl/)
+MAIN=${MAIN:-$(cd "$(dirname "$0")/../.." && pwd)}  # the main checkout (this script is in its scripts/cto-rl/)
 R=${R:-$MAIN/results/cto-rl/ablation}
 O=${O:-$MAIN/reports/cto-rl/ablation}
 CAMPAIGN=${CAMPAIGN:-$MAIN/../campaign}
