@@ -22,7 +22,6 @@ episodes finished by the checkpoint, so no steps are counted twice.
 from __future__ import annotations
 
 import errno
-import math
 import os
 import shutil
 import time
@@ -37,17 +36,19 @@ from bench import __version__
 from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
 from bench.config import RunSpec, model_kwargs
 from bench.errors import BenchWarning, CommandFailed, UserError
-from bench.io import atomic_path, atomic_write_json, ensure_writable_dir, read_json
-from bench.preflight import check_spec as _check_spec, exists_error as _exists_error
+from bench.io import atomic_path, atomic_write_json, ensure_writable_dir
+from bench.paths import shown_path
+from bench.preflight import MANIFEST, check_spec as _check_spec, exists_error as _exists_error  # noqa: F401
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
+from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
+                                _remove_created, _remove_empty_parents, rounded_budget)
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 
 __all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget"]
 
 EVAL_SEED_OFFSET = 10_000
-MANIFEST = "manifest.json"
 DEFAULT_CHECKPOINT_FREQ = 50_000  # steps between checkpoints when evaluation is off
 
 
@@ -61,72 +62,6 @@ class TrainResult:
 
 def run_dir_for(spec: RunSpec) -> Path:
     return Path(spec.out) / spec.env / spec.algo / f"seed{spec.seed}"
-
-
-def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
-    """The step count ``model.learn(timesteps)`` ends on: whole rollouts of
-    ``n_steps * n_envs`` for on-policy algorithms, whole vector steps of ``n_envs`` otherwise."""
-    chunk = int(hp["n_envs"]) * (int(hp.get("n_steps") or 1) if algo.kind == "on_policy" else 1)
-    return math.ceil(timesteps / chunk) * chunk
-
-
-# ----------------------------------------------------------------------------- checks
-def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
-                     hp: dict[str, Any]) -> tuple[dict[str, Any] | None, bool]:
-    """Check the run folder against --resume/--force.
-
-    Returns ``(old manifest or None, done)``; ``done`` means the run is already
-    complete at the requested budget and there is nothing to do.  Writes nothing
-    (``--force`` removes the old folder later, once the new run has been built).
-    """
-    manifest_path = run_dir / MANIFEST
-    if not (run_dir.exists() and any(run_dir.iterdir())) or spec.force:
-        return None, False
-    if not spec.resume:
-        raise _exists_error(run_dir)
-    if not manifest_path.is_file():
-        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use --force to start it again")
-    try:
-        old = read_json(manifest_path)
-        if not isinstance(old, dict):
-            raise ValueError("not a JSON object")
-    except (OSError, ValueError) as exc:
-        raise UserError(f"cannot resume: {manifest_path} is unreadable ({exc}); use --force") from None
-    return old, _check_resumable(old, spec, algo, hp, run_dir)
-
-
-def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: dict[str, Any],
-                     run_dir: Path) -> bool:
-    """Raise UserError unless ``old`` can be resumed to ``spec``; True when already done."""
-    for key in ("env", "algo", "seed"):
-        if old.get(key) != getattr(spec, key):
-            raise UserError(f"cannot resume '{run_dir}': it was run with {key}={old.get(key)!r}, "
-                            f"not {getattr(spec, key)!r}")
-    old_hp = old.get("hyperparams") or {}
-    changed = [k for k in sorted(set(hp) | set(old_hp)) if _jsonish(hp.get(k)) != _jsonish(old_hp.get(k))]
-    if changed:
-        k = changed[0]
-        raise UserError(f"cannot resume '{run_dir}': hyperparameter '{k}' was "
-                        f"{old_hp.get(k)!r}, now {hp.get(k)!r}; resume with the same "
-                        f"settings or use --force")
-    target = rounded_budget(algo, hp, spec.timesteps)
-    done = int(old.get("steps_done") or 0)
-    if old.get("status") == "complete" and spec.timesteps <= done <= target:
-        return True
-    if done > target:
-        raise UserError(f"cannot resume '{run_dir}' to {spec.timesteps} steps: it already has "
-                        f"{done}; pass --timesteps >= {done}")
-    if not (run_dir / "checkpoints" / "model.zip").is_file():
-        raise UserError(f"cannot resume '{run_dir}': it stopped ({old.get('status')}) at {done} steps before "
-                        f"its first checkpoint (taken every {old.get('checkpoint_freq')} steps and every "
-                        f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0")
-    return False
-
-
-def _jsonish(v: Any) -> Any:
-    import json
-
-    return json.loads(json.dumps(v, default=str))
 
 
 # ------------------------------------------------------------------------------ train
@@ -307,35 +242,6 @@ def _write_final_manifest(path: Path, manifest: dict[str, Any]) -> None:
         raise
 
 
-def _first_missing(path: Path) -> Path | None:
-    """The outermost folder of ``path`` that does not exist yet (removed again if the build fails)."""
-    missing = None
-    for p in [path, *path.parents]:
-        if p.exists():
-            break
-        missing = p
-    return missing
-
-
-def _remove_created(run_dir: Path, created: Path) -> None:
-    """Undo the folders a failed build made: ``run_dir`` itself, then each parent up to
-    ``created`` only while it is empty.  The parents are shared: another worker of the same
-    grid may have made its own run folder in them meanwhile (a sibling seed started at the
-    same moment), and that folder is not ours to delete."""
-    shutil.rmtree(run_dir, ignore_errors=True)
-    _remove_empty_parents(run_dir, created)
-
-
-def _remove_empty_parents(run_dir: Path, created: Path) -> None:
-    for parent in run_dir.parents:
-        if not parent.is_relative_to(created):
-            break
-        try:
-            parent.rmdir()  # only if empty
-        except OSError:
-            break
-
-
 def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], old: dict[str, Any] | None,
                     start_steps: int, eval_freq: int, eval_episodes: int, checkpoint_freq: int,
                     extra_manifest: dict[str, Any] | None) -> dict[str, Any]:
@@ -348,7 +254,7 @@ def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], ol
         "algo": spec.algo,
         "seed": spec.seed,
         "preset": spec.preset,
-        "hyperparams_file": str(spec.hyperparams_file) if spec.hyperparams_file else None,
+        "hyperparams_file": shown_path(spec.hyperparams_file) if spec.hyperparams_file else None,
         "overrides": spec.overrides,
         "hyperparams": _jsonish(hp),
         "algo_class": algo_entry.class_path,

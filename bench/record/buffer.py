@@ -10,6 +10,7 @@ from typing import Any, Callable
 import numpy as np
 
 from bench.errors import UserError
+from bench.paths import shown_path
 from bench.record.captions import caption, tile
 from bench.record.clips import GIF_WIDTH, Clip, ClipWriter, numbered_stems, with_ext, out_target
 from bench.record.frames import SIZE, FrameRecorder, frame_source
@@ -76,7 +77,7 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
                 "is_success": bool(r["is_success"]), "states_match": bool(r["states_match"]),
                 "first_success_step": int(buf.arrays["first_success_step"][k]), "frames": len(per_stage[k])}
 
-    common = {"buffer": str(buffer_dir), "task": buf.task, "env": buf.env_id, "fps": fps, "backend": backend}
+    common = {"buffer": shown_path(buffer_dir), "task": buf.task, "env": buf.env_id, "fps": fps, "backend": backend}
     clips = []
     if grid:
         stem = folder / f"{buf.task}-stages-grid" if base is None else base

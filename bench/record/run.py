@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from bench.errors import UserError
+from bench.paths import shown_path
 from bench.record.captions import caption
 from bench.record.clips import Clip, ClipWriter, numbered_stems, with_ext, out_target
 from bench.record.frames import SIZE, FrameRecorder, frame_source, render_mode_for
@@ -115,7 +116,7 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
     clips = []
     for i, row in enumerate(rows):
         paths = writers[i].close()
-        info = {"run_dir": str(run_dir), "env": entry.id, "algo": run.manifest["algo"],
+        info = {"run_dir": shown_path(run_dir), "env": entry.id, "algo": run.manifest["algo"],
                 "seed": run.manifest["seed"], "reset_seed": seed + i, "options": options, **row,
                 "frames": writers[i].n, "fps": fps, "size": list(size), "gif_every": writers[i].k,
                 "backend": backend, "files": [p.name for p in paths]}

@@ -39,13 +39,17 @@ class Report:
     @property
     def score_source(self) -> str:
         """One line saying which scores the report used (printed by ``bench report``)."""
+        return self.describe_scores(str)
+
+    def describe_scores(self, name=str) -> str:
+        """:attr:`score_source` with its paths named by ``name`` (the report's header: shown_path)."""
         runs = self.tables.get("scores")
         if self.episodes_path is not None:
             n = int((runs["source"] == "test episodes").sum()) if runs is not None and len(runs) else 0
             rest = len(runs) - n if runs is not None else 0
-            return (f"scores: test episodes from {self.episodes_path} ({n} runs)"
+            return (f"scores: test episodes from {name(self.episodes_path)} ({n} runs)"
                     + (f"; {rest} runs absent from it scored by their last periodic evaluation" if rest else ""))
-        looked = ", ".join(str(p) for p in self.settings.get("episodes_looked", []))
+        looked = ", ".join(name(p) for p in self.settings.get("episodes_looked", []))
         return ("scores: last periodic evaluation of each run (eval.csv), no episodes table"
                 + (f" (looked for {looked})" if looked else "") + "; run `bench evaluate` or pass --episodes FILE")
 

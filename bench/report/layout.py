@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime as _dt
 
+from bench.paths import shown_path
 from bench.report.format import ci as _ci
 
 
@@ -94,7 +95,7 @@ def blocks(rep) -> list:
     b.append(("h1", "Benchmark report"))
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     b.append(("ul", [
-        f"runs folder: `{rep.runs_dir}`; {rep.score_source}",
+        f"runs folder: `{shown_path(rep.runs_dir)}`; {rep.describe_scores(shown_path)}",
         f"generated {now}; {len(T['runs'])} runs used; left out: {_count(T['problems'], 'broken')} broken, "
         f"{_count(T['problems'], 'incomplete')} incomplete, {_count(T['problems'], 'missing')} missing",
         f"bootstrap: rliable stratified bootstrap over runs (seeds), 95% percentile intervals, "
@@ -226,7 +227,7 @@ def blocks(rep) -> list:
         if "episode_summary" in T and "mean_distance" in T["episode_summary"]:
             es = T["episode_summary"]
             no_dist = sorted(set(es.loc[es["mean_distance"].isna(), "env"]))
-        b.append(("p", f"From `{rep.episodes_path}` (`bench evaluate`). Return beside episode length (steps) and "
+        b.append(("p", f"From `{shown_path(rep.episodes_path)}` (`bench evaluate`). Return beside episode length (steps) and "
                        "forward distance (the env's forward position at the end of the episode minus at its "
                        "start); seed_std uses ddof=1."
                        + (f" No forward distance for {', '.join(no_dist)}: the env exposes no forward position."

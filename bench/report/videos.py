@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from bench.paths import resolve_recorded, shown_path
 from bench.record.clips import with_ext
 from bench.record.run import clip_name, record_run
 
@@ -44,7 +45,7 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
     name = clip_name(TEST_SEED_BASE)
     shown, missing = [], []
     for p in picks:
-        run_dir = Path(rep.runs_dir) / p["run_dir"]
+        run_dir = resolve_recorded(p["run_dir"], rep.runs_dir)
         src = run_dir / "videos" / name
         dest = out_dir / "videos" / p["env"] / f"{p['algo']}-seed{p['seed']}"
         if not with_ext(src, ".mp4").is_file() and record:
@@ -83,7 +84,7 @@ def report_video_blocks(rep, out_dir, record: bool = False) -> list:
         blocks.append(("raw", "\n".join(md), "\n".join(hx)))
     if missing:
         blocks.append(("ul", [f"no clip for {p['env']} {p['algo']} (seed {p['seed']}): run `bench report --videos` "
-                              f"or `bench record --run {Path(rep.runs_dir) / p['run_dir']}`" for p in missing]))
+                              f"or `bench record --run {shown_path(resolve_recorded(p['run_dir'], rep.runs_dir))}`" for p in missing]))
     return blocks
 
 

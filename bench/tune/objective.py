@@ -43,6 +43,7 @@ import traceback
 import numpy as np
 
 from bench import __version__
+from bench.paths import shown_path
 from bench.tune.lockstep import Lockstep, aggregate  # noqa: F401 (re-exported)
 from bench.tune.seeds import SeedPool, error_reason, run_seeds  # noqa: F401 (SeedPool: re-exported)
 from bench.tune.settings import (SURPLUS_ATTR, SeedProcessDied, SurplusTrial, TrialError,  # noqa: F401
@@ -78,7 +79,7 @@ def make_objective(settings: TuneSettings, space: Space, train_fn=None, target: 
     def objective(trial: optuna.Trial) -> float:
         _check_not_surplus(trial, target)
         for key, value in {**worker_identity(), "suite_version": __version__, "seeds": settings.seeds,
-                           "run_dir": str(settings.trial_dir(trial.number))}.items():
+                           "run_dir": shown_path(settings.trial_dir(trial.number), settings.out)}.items():
             trial.set_user_attr(key, value)
         hp = suggest(trial, space, settings.base_hp)
         trial.set_user_attr("hyperparams", hp)

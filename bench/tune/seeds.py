@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from bench.paths import shown_path
 from bench.signals import interrupt_once
 from bench.tune.lockstep import Lockstep
 from bench.tune.settings import SeedProcessDied, TrialError, TuneSettings
@@ -23,8 +24,8 @@ def error_reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"[:500]
 
 
-def _info(result) -> dict[str, Any]:
-    return {"run_dir": str(result.run_dir), "status": result.manifest.get("status"),
+def _info(result, root) -> dict[str, Any]:
+    return {"run_dir": shown_path(result.run_dir, root), "status": result.manifest.get("status"),
             "steps_done": result.manifest.get("steps_done")}
 
 
@@ -56,7 +57,7 @@ def _seed_process(conn) -> None:
         spec, run_dir, extra = job
         try:
             result = train(spec, run_dir=run_dir, on_eval=on_eval, extra_manifest=extra)
-            conn.send(("done", _info(result)))
+            conn.send(("done", _info(result, spec.out)))
         except (EOFError, BrokenPipeError, ConnectionResetError):
             return  # the parent is gone
         except BaseException as exc:  # noqa: BLE001 - sent to the parent, which re-raises it
@@ -144,7 +145,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                     except (BrokenPipeError, ConnectionResetError):
                         pool.healthy = False
                     active.remove(i)
-                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "not started"}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1], settings.out), "status": "not started"}
                     lock.done(i)
                     continue
                 started[i] = True
@@ -165,7 +166,7 @@ def _run_in_processes(settings: TuneSettings, hp: dict[str, Any], number: int, l
                 else:
                     exc = _remote_error(*msg[1:])
                     errors.append((i, exc))
-                    infos[i] = {"run_dir": str(jobs[i][1]), "status": "failed", "error": error_reason(exc)}
+                    infos[i] = {"run_dir": shown_path(jobs[i][1], settings.out), "status": "failed", "error": error_reason(exc)}
                     lock.stop_all()
                 lock.done(i)
             for i in active:
@@ -187,10 +188,10 @@ def _run_in_threads(settings: TuneSettings, hp: dict[str, Any], number: int, loc
         try:
             result = train_fn(settings.spec(seed, hp), run_dir=run_dir, on_eval=lock.hook(i),
                               extra_manifest={"tune": {"study": settings.study_name, "trial": number}})
-            infos[i] = _info(result)
+            infos[i] = _info(result, settings.out)
         except BaseException as exc:  # noqa: BLE001 - re-raised by the caller
             errors.append((i, exc))
-            infos[i] = {"run_dir": str(run_dir), "status": "failed", "error": error_reason(exc)}
+            infos[i] = {"run_dir": shown_path(run_dir, settings.out), "status": "failed", "error": error_reason(exc)}
             lock.stop_all()
         finally:
             lock.done(i)
