@@ -8,8 +8,6 @@ MAX_LINES = 400
 # Modules allowed over MAX_LINES for now, each with who owns shrinking it (issue 29). A file that
 # drops to MAX_LINES or below must leave this list (the second test says so), so it cannot grow back.
 ALLOWED = {
-    "bench/evaluate.py": "the engineer reworking evaluate.py and train.py (run folder, one rollout)",
-    "bench/train.py": "the engineer reworking evaluate.py and train.py (run folder, one rollout)",
     "bench/cto/optimize.py": "the engineer working in bench/cto and bench/ctorl",
 }
 
