@@ -41,6 +41,10 @@ SUITE_KEYS: dict[str, tuple[tuple, Any, str]] = {
     "learning_rate_schedule": ((str,), "constant", "constant | linear (to 0 over the budget)"),
     "noise_type": ((str,), "none", "off-policy action noise: none | normal | ornstein-uhlenbeck"),
     "noise_std": ((float,), 0.1, "action-noise standard deviation (fraction of the action range)"),
+    "clip_range_schedule": ((str,), None, "constant | linear (to 0 over the budget; rl-zoo3's lin_ clip_range); "
+                            "null: constant"),
+    "policy_kwargs_extra": ((dict,), None, "further policy_kwargs of plain values (e.g. TQC's n_quantiles, "
+                            "from rl-zoo3 files)"),
     "train_env_kwargs": ((dict,), None, "env constructor kwargs for the training envs only (training aids, "
                          "e.g. {success_bonus: 10}); evaluation envs never get them"),
 }
@@ -276,6 +280,8 @@ def algo_schema(algo: str) -> dict[str, tuple[tuple, Any]]:
             continue
         if name in _OFF_POLICY_ONLY and kind != "off_policy":
             continue
+        if name == "clip_range_schedule" and "clip_range" not in schema:
+            continue
         default = entry.policy if name == "policy" else default  # recurrent PPO: MlpLstmPolicy
         schema[name] = (types + ((type(None),) if default is None else ()), default)
     return schema
@@ -335,6 +341,8 @@ def validate(algo: str, params: dict[str, Any], where: str) -> dict[str, Any]:
                         f"got {out['activation_fn']!r}")
     if out.get("learning_rate_schedule", "constant") not in ("constant", "linear"):
         raise UserError(f"hyperparameter 'learning_rate_schedule' ({where}) must be constant or linear")
+    if out.get("clip_range_schedule") not in (None, "constant", "linear"):
+        raise UserError(f"hyperparameter 'clip_range_schedule' ({where}) must be constant or linear")
     if out.get("noise_type", "none") not in ("none", "normal", "ornstein-uhlenbeck"):
         raise UserError(f"hyperparameter 'noise_type' ({where}) must be none, normal or ornstein-uhlenbeck")
     return out
@@ -420,7 +428,9 @@ def resolve_with_sources(
     full = {k: (v, default_source(k)) for k, (_t, v) in sorted(algo_schema(algo).items())}
     layers = [(where, dict(layer)) for where, layer in preset_layers(preset, algo, env)]
     if hyperparams_file:
-        layers.append((str(hyperparams_file), read_hyperparams_file(hyperparams_file)))
+        from bench.zoo import file_layer  # a suite file, a `bench tune` best file or an rl-zoo3 file
+
+        layers.append(file_layer(hyperparams_file, algo, env))
     if overrides:
         layers.append(("--set", overrides))
     for where, layer in layers:
@@ -451,11 +461,14 @@ def model_kwargs(algo: str, hp: dict[str, Any], action_dim: int | None = None) -
         policy_kwargs["log_std_init"] = hp["log_std_init"]
     if hp.get("ortho_init") is not None:
         policy_kwargs["ortho_init"] = hp["ortho_init"]
+    policy_kwargs.update(hp.get("policy_kwargs_extra") or {})
     if policy_kwargs:
         kwargs["policy_kwargs"] = policy_kwargs
     if hp.get("learning_rate_schedule") == "linear":
         lr0 = float(hp["learning_rate"])
         kwargs["learning_rate"] = LinearSchedule(lr0)
+    if hp.get("clip_range_schedule") == "linear":
+        kwargs["clip_range"] = LinearSchedule(float(hp["clip_range"]))
     if hp.get("noise_type", "none") not in ("none", None) and action_dim:
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise

@@ -42,6 +42,7 @@ from bench.provenance import command_line, git_commit, host_info, now_iso, packa
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
+from bench.zoo import hyperparam_sources
 
 __all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget",
            "parse_seeds", "train_many", "train_specs"]
@@ -399,6 +400,7 @@ def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], ol
         "hyperparams_file": str(spec.hyperparams_file) if spec.hyperparams_file else None,
         "overrides": spec.overrides,
         "hyperparams": _jsonish(hp),
+        "hyperparams_sources": hyperparam_sources(spec),  # per key: class/suite default, preset layer, file, --set
         "algo_class": algo_entry.class_path,
         "timesteps": spec.timesteps,
         "steps_done": start_steps,

@@ -19,11 +19,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     seeds.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     seeds.add_argument("--seeds", help="several seeds, e.g. 0-4 or 0,2,5 (run --workers at a time)")
     p.add_argument("--workers", type=int, default=1, help="parallel processes for --seeds (1 torch thread each)")
-    p.add_argument("--timesteps", type=int, required=True, help="training budget in environment steps")
+    p.add_argument("--timesteps", type=int, default=None,
+                   help="training budget in environment steps (default: n_timesteps of an rl-zoo3 --hyperparams file)")
     p.add_argument("--preset", default="tuned",
                    help=f"hyperparameter preset: {', '.join(available_presets())} (default tuned; see `bench list`)")
     p.add_argument("--hyperparams", type=Path, default=None, metavar="FILE",
-                   help="YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file)")
+                   help="YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file, or an "
+                        "rl-zoo3 hyperparams/<algo>.yml: the env's entry)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one hyperparameter (repeatable), e.g. --set learning_rate=1e-3")
     p.add_argument("--out", type=Path, default=None,
@@ -51,7 +53,10 @@ def run(args) -> int:
 
     if args.resume and args.force:
         raise UserError("--resume and --force exclude each other: --resume continues a run, --force deletes it")
-    spec = RunSpec(env=args.env, algo=args.algo.lower(), seed=args.seed, timesteps=args.timesteps,
+    from bench.zoo import default_budget
+
+    timesteps = args.timesteps if args.timesteps is not None else default_budget(args.hyperparams, args.env)
+    spec = RunSpec(env=args.env, algo=args.algo.lower(), seed=args.seed, timesteps=timesteps,
                    preset=args.preset, hyperparams_file=args.hyperparams, overrides=parse_set(args.set),
                    out=args.out or default_results(), eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                    checkpoint_freq=args.checkpoint_freq, checkpoint_minutes=args.checkpoint_minutes,
