@@ -22,7 +22,7 @@ from bench import __version__
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.signals import terminate_as_interrupt
 
-COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion")
+COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion", "export")
 
 
 class Parser(argparse.ArgumentParser):
