@@ -195,6 +195,10 @@ class RunSpec:
     """Show a progress bar."""
     torch_threads: int = 1
     """torch intra-op threads for this run."""
+    track: str | None = None
+    """Experiment tracker (``mlflow``: params, tags, evaluations, manifest; see bench.track), or None."""
+    tracking_uri: str | None = None
+    """The tracker's store (default: an SQLite store in ``bench.io.output_root()/mlruns``)."""
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

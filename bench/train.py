@@ -42,6 +42,7 @@ from bench.provenance import command_line, git_commit, host_info, now_iso, packa
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
+from bench.track import check_tracking, start_tracker
 from bench.zoo import hyperparam_sources
 
 __all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget",
@@ -95,6 +96,7 @@ def _check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
     hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
     if spec.tensorboard:
         _check_tensorboard()
+    check_tracking(spec)
     return env, algo, hp
 
 
@@ -269,6 +271,8 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         manifest["sessions"] = [*manifest["sessions"], session]
         manifest.pop("session", None)
         write_manifest(status, steps, **extra)
+        if tracker is not None:  # --track: the tracker's run ends with the session
+            tracker.finish(run_dir / MANIFEST, status)
 
     def checkpoint() -> None:
         steps = int(model.num_timesteps)
@@ -282,6 +286,8 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         write_manifest("running", steps, checkpoint_steps=steps)
 
     rows: list[dict] = []
+    tracker = start_tracker(spec, run_dir, hp, manifest)  # --track (bench.track): None without it
+    on_eval = tracker.after_eval(on_eval) if tracker is not None else on_eval
     hook = OnEvalHook(on_eval) if on_eval is not None else None
     try:  # from the manifest's first write on, an interrupt (Ctrl-C, SIGTERM) is recorded in it
         if resume and (run_dir / "eval.csv").is_file():

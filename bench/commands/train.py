@@ -8,6 +8,7 @@ from pathlib import Path
 
 def add_parser(sub) -> argparse.ArgumentParser:
     from bench.config import available_presets
+    from bench.track import add_arguments as add_tracking_arguments
 
     p = sub.add_parser(
         "train", help="train an algorithm on an environment into run folders",
@@ -42,6 +43,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="delete an existing run folder and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=1, help="torch threads for a single run (default 1)")
+    add_tracking_arguments(p)
     p.set_defaults(func=run)
     return p
 
@@ -61,7 +63,8 @@ def run(args) -> int:
                    out=args.out or default_results(), eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                    checkpoint_freq=args.checkpoint_freq, checkpoint_minutes=args.checkpoint_minutes,
                    tensorboard=args.tensorboard, resume=args.resume, force=args.force,
-                   progress=not args.no_progress, torch_threads=args.threads)
+                   progress=not args.no_progress, torch_threads=args.threads,
+                   track=args.track, tracking_uri=args.tracking_uri)
     if args.seeds is None:
         result = train(spec)
         _summary([(spec.seed, str(result.run_dir), result.manifest, None)], result.evals)
