@@ -39,8 +39,8 @@ from bench.errors import BenchWarning, UserError
 
 OnEval = Callable[[int, Any], Any]  # bench.callbacks.OnEval, without importing SB3 here
 
-__all__ = ["TRACKERS", "EXPERIMENT", "add_arguments", "check_tracking", "resolve_uri", "MlflowTracker",
-           "start_tracker"]
+__all__ = ["TRACKERS", "EXPERIMENT", "add_arguments", "check_tracking", "resolve_uri", "open_experiment",
+           "MlflowTracker", "start_tracker"]
 
 TRACKERS = ("mlflow",)
 EXPERIMENT = "bench"
@@ -70,7 +70,32 @@ def check_tracking(spec) -> None:
     if importlib.util.find_spec("mlflow") is None:
         raise UserError("--track mlflow needs MLflow; install it with `pip install mlflow-skinny` "
                         "(or `pip install -e .[mlflow]`)")
-    resolve_uri(spec.tracking_uri)
+    uri = resolve_uri(spec.tracking_uri)[0]
+    if uri not in _PREPARED:  # the store made once, by the driver, before any worker writes to it
+        try:
+            open_experiment(spec.tracking_uri)
+        except Exception as exc:  # noqa: BLE001 - MLflow's own errors for a store it cannot open
+            raise UserError(f"--tracking-uri {uri}: MLflow cannot open this store ({type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())[:200]}); pass another URI or folder") from None
+        _PREPARED.add(uri)
+
+
+_PREPARED: set[str] = set()
+
+
+def open_experiment(tracking_uri: str | None):
+    """``(MlflowClient, experiment id of EXPERIMENT)`` in the store of ``--tracking-uri``, both
+    created when missing."""
+    from mlflow.tracking import MlflowClient
+
+    uri, artifacts = resolve_uri(tracking_uri)
+    if uri.startswith("file:"):
+        os.environ.setdefault("MLFLOW_ALLOW_FILE_STORE", "true")  # the user named a file store
+    if uri.startswith("sqlite:///"):
+        Path(uri[len("sqlite:///"):]).parent.mkdir(parents=True, exist_ok=True)
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name(EXPERIMENT)
+    return client, exp.experiment_id if exp else client.create_experiment(EXPERIMENT, artifact_location=artifacts)
 
 
 def resolve_uri(uri: str | None) -> tuple[str, str | None]:
@@ -116,16 +141,9 @@ class MlflowTracker:
 
     def start(self) -> None:
         from mlflow.entities import Param
-        from mlflow.tracking import MlflowClient
 
-        uri, artifacts = resolve_uri(self.spec.tracking_uri)
-        if uri.startswith("file:"):
-            os.environ.setdefault("MLFLOW_ALLOW_FILE_STORE", "true")  # the user named a file store
-        if uri.startswith("sqlite:///"):
-            Path(uri[len("sqlite:///"):]).parent.mkdir(parents=True, exist_ok=True)
-        self.client = MlflowClient(tracking_uri=uri)
-        exp = self.client.get_experiment_by_name(EXPERIMENT)
-        exp_id = exp.experiment_id if exp else self.client.create_experiment(EXPERIMENT, artifact_location=artifacts)
+        uri = resolve_uri(self.spec.tracking_uri)[0]
+        self.client, exp_id = open_experiment(self.spec.tracking_uri)
         m, spec = self.manifest, self.spec
         tags = {"env": spec.env, "algo": spec.algo, "seed": str(spec.seed), "preset": spec.preset,
                 "git_commit": str(m.get("git_commit")), "host": str((m.get("host") or {}).get("hostname")),

@@ -104,3 +104,21 @@ def test_tracking_arguments_are_checked_before_anything_is_written(tmp_path, mon
 
         train(proc_spec)
     assert not (tmp_path / "out").exists()
+
+
+def test_grid_with_track_logs_every_cell_to_one_store(tmp_path):
+    store = tmp_path / "store"
+    proc = subprocess.run([sys.executable, "-m", "bench", "grid", "--envs", "Pendulum-v1", "--algos", "ppo",
+                           "--seeds", "0-1", "--timesteps", "256", "--eval-freq", "128", "--episodes", "1",
+                           "--set", "n_steps=128", "--set", "n_epochs=1", "--workers", "2", "--allow-dirty", "--quiet",
+                           "--out", str(tmp_path / "grid"), "--track", "mlflow", "--tracking-uri", str(store)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    client = _client(f"sqlite:///{store.resolve() / 'mlflow.db'}")
+    runs = client.search_runs([client.get_experiment_by_name("bench").experiment_id])
+    assert sorted(r.data.tags["seed"] for r in runs) == ["0", "1"] and {r.info.status for r in runs} == {"FINISHED"}
+    for r in runs:
+        m = json.loads((tmp_path / "grid" / "Pendulum-v1" / "ppo" / f"seed{r.data.tags['seed']}" / "manifest.json")
+                       .read_text())
+        assert m["tracking"]["run_id"] == r.info.run_id
+        assert [x.step for x in client.get_metric_history(r.info.run_id, "eval/mean_return")] == [0, 128, 256]

@@ -18,6 +18,8 @@ ONE_OFF = ("envs", "algos", "seeds", "timesteps")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.track import add_arguments as add_tracking_arguments
+
     p = sub.add_parser(
         "grid", help="train and evaluate an env x algo x seed grid (the main job)",
         description="Train every (env, algo, seed) of a grid into <out>/<env>/<algo>/seed<k>/, run its test "
@@ -53,6 +55,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--allow-dirty", action="store_true",
                    help="run from a tree with uncommitted changes (the grid manifest is marked dirty)")
     p.add_argument("--quiet", action="store_true", help="no progress and no per-cell lines")
+    add_tracking_arguments(p)
     p.set_defaults(func=run)
     return p
 
@@ -183,4 +186,6 @@ def run(args) -> int:
 
         return interim_tables(grid, out, report)
     return run_grid(grid, out, report, workers=args.workers, retries=args.retries, engine=args.engine,
-                    address=args.address, force=args.force, allow_dirty=args.allow_dirty, quiet=args.quiet)
+                    address=args.address, force=args.force, allow_dirty=args.allow_dirty, quiet=args.quiet,
+                    track={"track": args.track, "tracking_uri": args.tracking_uri} if args.track or args.tracking_uri
+                    else None)

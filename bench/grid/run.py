@@ -138,32 +138,37 @@ def check_tree(allow_dirty: bool) -> tuple[str | None, bool]:
 
 def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: int = 1, engine: str = "local",
              address: str | None = None, force: bool = False, allow_dirty: bool = False,
-             quiet: bool = False, stream=None) -> int:
-    """Train and evaluate what the grid still needs, then write the tables; the exit status back."""
+             quiet: bool = False, stream=None, track: dict[str, Any] | None = None) -> int:
+    """Train and evaluate what the grid still needs, then write the tables; the exit status back.
+    ``track`` (``{"track": "mlflow", "tracking_uri": ...}``) goes into every cell's RunSpec."""
     from bench.io import ensure_writable_dir
+    from bench.track import check_tracking
 
     stream = stream or sys.stdout
     if workers < 1:
         raise UserError(f"--workers must be >= 1, got {workers}")
     if retries < 0:
         raise UserError(f"--retries must be >= 0, got {retries}")
+    if track:
+        check_tracking(replace(grid.specs(out)[0], **track))
     commit, dirty = check_tree(allow_dirty)
     out, report = Path(out), Path(report)
     read_grid_manifest(out)  # a corrupt grid.json is an error before anything is created
     runner = _engine(engine, address, workers)  # fails fast (ray missing, cluster unreachable), before any folder
     ensure_writable_dir(out, "--out")
     with exclusive(out / FOLDER_LOCK, str(out)):  # one driver per grid folder, for the whole run
-        return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, runner, force, quiet, stream)
+        return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, runner, force, quiet, stream,
+                           track)
 
 
 def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, workers: int, retries: int, engine: str,
-                runner, force: bool, quiet: bool, stream) -> int:
+                runner, force: bool, quiet: bool, stream, track: dict[str, Any] | None = None) -> int:
     from bench.grid.eta import GridProgress
     from bench.io import ensure_writable_dir
     from bench.provenance import host_info, now_iso
 
     previous = read_grid_manifest(out)
-    cells = plan(grid, out, force=force)
+    cells = [replace(c, spec=replace(c.spec, **(track or {}))) for c in plan(grid, out, force=force)]
     ensure_writable_dir(report, "--report")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
