@@ -148,7 +148,8 @@ class MlflowTracker:
         tags = {"env": spec.env, "algo": spec.algo, "seed": str(spec.seed), "preset": spec.preset,
                 "git_commit": str(m.get("git_commit")), "host": str((m.get("host") or {}).get("hostname")),
                 "hyperparams_file": str(spec.hyperparams_file or ""), "bench.run_dir": str(self.run_dir),
-                "mlflow.runName": f"{spec.env}/{spec.algo}/seed{spec.seed}"}
+                "mlflow.runName": f"{spec.env}/{spec.algo}/seed{spec.seed}",
+                **{f"tune.{k}": str(v) for k, v in (m.get("tune") or {}).items()}}  # bench tune's study, trial
         self.run_id = self.client.create_run(exp_id, tags=tags).info.run_id
         params = {**{k: _param(v) for k, v in self.hp.items()}, "timesteps": str(spec.timesteps),
                   "eval_freq": str(m.get("eval_freq")), "eval_episodes": str(m.get("eval_episodes"))}

@@ -122,3 +122,19 @@ def test_grid_with_track_logs_every_cell_to_one_store(tmp_path):
                        .read_text())
         assert m["tracking"]["run_id"] == r.info.run_id
         assert [x.step for x in client.get_metric_history(r.info.run_id, "eval/mean_return")] == [0, 128, 256]
+
+
+def test_tune_with_track_logs_every_trial_with_its_study_and_number(tmp_path):
+    from bench.cli import main
+    from tests.tune.tune_helpers import tune_args
+
+    store = tmp_path / "store"
+    assert main(tune_args(tmp_path, "a2c", 2, 200, "--track", "mlflow", "--tracking-uri", str(store),
+                          eval_freq=100)) == 0
+    client = _client(f"sqlite:///{store.resolve() / 'mlflow.db'}")
+    runs = client.search_runs([client.get_experiment_by_name("bench").experiment_id])
+    assert sorted((r.data.tags["tune.study"], r.data.tags["tune.trial"]) for r in runs) == [
+        ("a2c-Pendulum-v1", "0"), ("a2c-Pendulum-v1", "1")]
+    for r in runs:
+        assert r.info.status == "FINISHED" and r.data.tags["algo"] == "a2c"
+        assert [m.step for m in client.get_metric_history(r.info.run_id, "eval/mean_return")] == [0, 100, 200]

@@ -90,6 +90,9 @@ def add_parser(subparsers) -> None:
                         "after 4 missed heartbeats (default 30)")
     p.add_argument("--keep-checkpoints", action="store_true", help="keep trials' checkpoints/ folders")
     p.add_argument("--quiet", action="store_true", help="no line per finished trial")
+    from bench.track import add_arguments as add_tracking_arguments
+
+    add_tracking_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -129,7 +132,8 @@ def _settings(args, space):
                         seeds=list(range(args.seed, args.seed + args.seeds_per_trial)), out=args.out or default_results(),
                         study_name=args.study_name or f"{algo}-{env}", preset=args.preset, eval_freq=eval_freq,
                         eval_episodes=args.eval_episodes, aggregate=args.aggregate, window=args.objective_window,
-                        keep_checkpoints=args.keep_checkpoints, base_hp=base)
+                        keep_checkpoints=args.keep_checkpoints, base_hp=base, track=args.track,
+                        tracking_uri=args.tracking_uri)
 
 
 def _check_numbers(args) -> None:
@@ -233,6 +237,7 @@ def run(args) -> int:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    from bench.track import check_tracking
     from bench.tune.storage import describe
     from bench.tune.study import counts, open_study, run_workers
 
@@ -259,6 +264,7 @@ def run(args) -> int:
     space = _space(args, get_algo(args.algo).name)
     settings = _settings(args, space)
     _check_outputs((settings.out, "--out"), (report_dir(args), "--report-dir"))  # before the study is touched
+    check_tracking(settings.spec(settings.seeds[0], {}))  # --track: the store opened before any worker
     study = open_study(args.storage, settings.study_name, settings, space, heartbeat_s=args.heartbeat)
     c = counts(study)
     print(f"study {settings.study_name} in {describe(args.storage)}: {c['COMPLETE']} complete, "

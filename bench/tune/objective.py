@@ -97,6 +97,8 @@ class TuneSettings:
     window: int = 3
     keep_checkpoints: bool = False
     base_hp: dict[str, Any] = field(default_factory=dict)
+    track: str | None = None  # --track mlflow: every trial run (and seed) logged (bench.track)
+    tracking_uri: str | None = None
 
     def trial_dir(self, number: int) -> Path:
         return Path(self.out) / self.env / self.algo / f"tune-{self.study_name}" / f"trial{number}"
@@ -105,7 +107,7 @@ class TuneSettings:
         return RunSpec(env=self.env, algo=self.algo, seed=seed, timesteps=self.timesteps, preset=self.preset,
                        overrides=dict(hp), out=Path(self.out), eval_freq=self.eval_freq,
                        eval_episodes=self.eval_episodes, checkpoint_freq=0, checkpoint_minutes=0,
-                       force=True, progress=False, torch_threads=1)
+                       force=True, progress=False, torch_threads=1, track=self.track, tracking_uri=self.tracking_uri)
 
 
 def aggregate(per_seed: list[np.ndarray], how: str) -> float:
