@@ -123,8 +123,10 @@ def model_card(manifest: dict[str, Any], run_dir: Path, algo: str, out: Path, ex
                      f"{manifest.get('eval_seed')}.")
     else:
         lines.append("The run has no evaluation (eval.csv is empty or missing).")
-    lines += ["", f"Evaluated every {manifest.get('eval_freq'):,} steps with {manifest.get('eval_episodes')} "
-              f"episodes each ({final[4] if final else 0} evaluations in eval.csv, one row per episode).", "",
+    interval = (f"Evaluated every {manifest['eval_freq']:,} steps with {manifest.get('eval_episodes')} episodes each "
+                f"({final[4] if final else 0} evaluations in eval.csv, one row per episode)."
+                if manifest.get("eval_freq") else "No periodic evaluation (eval_freq 0).")
+    lines += ["", interval, "",
               "## Training", "",
               "| | |", "|---|---|",
               f"| algorithm | {manifest['algo']} (`{manifest.get('algo_class')}`) |",

@@ -134,7 +134,14 @@ class MlflowTracker:
         evaluation): log the new evaluation, then call the run's own ``on_eval`` (tuning's pruning)."""
 
         def logged_then(timesteps: int, returns):
-            self.flush()
+            if not self.ended:
+                try:
+                    self.flush()
+                except Exception as exc:  # noqa: BLE001 - a store error must not end a long training run
+                    self.ended = True  # no further logging this session; the run folder has everything
+                    warnings.warn(f"--track mlflow: logging stopped at step {timesteps} ({type(exc).__name__}: "
+                                  f"{' '.join(str(exc).split())[:200]}); eval.csv keeps every evaluation",
+                                  BenchWarning, stacklevel=2)
             return on_eval(timesteps, returns) if on_eval is not None else None
 
         return logged_then

@@ -138,3 +138,24 @@ def test_tune_with_track_logs_every_trial_with_its_study_and_number(tmp_path):
     for r in runs:
         assert r.info.status == "FINISHED" and r.data.tags["algo"] == "a2c"
         assert [m.step for m in client.get_metric_history(r.info.run_id, "eval/mean_return")] == [0, 100, 200]
+
+
+def test_a_store_failing_during_training_warns_and_training_completes(tmp_path, monkeypatch):
+    from bench.errors import BenchWarning
+    from bench.track import MlflowTracker
+    from bench.train import train
+
+    calls = []
+
+    def broken_flush(self):
+        calls.append(1)
+        raise OSError("database is locked")
+
+    monkeypatch.setattr(MlflowTracker, "flush", broken_flush)
+    spec = RunSpec(env="Pendulum-v1", algo="ppo", timesteps=256, preset="sb3", out=tmp_path / "runs",
+                   overrides={"n_steps": 128, "n_epochs": 1}, eval_freq=128, eval_episodes=1, progress=False,
+                   track="mlflow", tracking_uri=str(tmp_path / "store"))
+    with pytest.warns(BenchWarning, match=r"--track mlflow: logging stopped at step 0 \(OSError: database is locked\)"):
+        result = train(spec)
+    assert result.manifest["status"] == "complete" and len(calls) == 1  # not retried after the failure
+    assert len(pd.read_csv(result.run_dir / "eval.csv")) == 3
