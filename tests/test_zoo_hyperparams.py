@@ -124,6 +124,7 @@ def test_default_budget_is_n_timesteps_of_the_entry():
 
 
 # ------------------------------------------------------------------------------------ CLI
+@pytest.mark.slow  # a subprocess that trains (~13 s on 2 cores)
 def test_train_from_a_zoo_entry_records_its_budget_and_sources(tmp_path):
     data = yaml.safe_load((ZOO / "ppo.yml").read_text())
     data["Pendulum-v1"]["n_timesteps"] = 512  # the real entry, with a test-sized budget
@@ -142,6 +143,7 @@ def test_train_from_a_zoo_entry_records_its_budget_and_sources(tmp_path):
     assert src["n_steps"] == "--set" and src["vf_coef"] == "class default" and src["normalize"] == "suite default"
 
 
+@pytest.mark.slow  # two subprocesses (~11 s on 2 cores)
 def test_train_refuses_a_wrapper_entry_and_an_unknown_key_in_one_line(tmp_path):
     proc = _bench("train", "--algo", "ppo", "--env", "CarRacing-v3", "--hyperparams", str(ZOO / "ppo.yml"),
                   "--out", str(tmp_path / "out"), cwd=tmp_path)
