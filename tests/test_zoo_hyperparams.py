@@ -86,6 +86,9 @@ def test_lin_schedules_become_linear_schedules_of_the_built_model():
     model = PPO(hp["policy"], gym.make("CartPole-v1"), device="cpu", **model_kwargs("ppo", hp))
     assert model.lr_schedule(0.5) == pytest.approx(0.0005) and model.lr_schedule(1.0) == pytest.approx(0.001)
     assert model.clip_range(0.25) == pytest.approx(0.05) and model.clip_range(1.0) == pytest.approx(0.2)
+    from stable_baselines3.common.utils import LinearSchedule
+
+    assert isinstance(model_kwargs("ppo", hp)["clip_range"], LinearSchedule)  # SB3's class, no suite import to load
 
 
 def test_normalize_strings_and_extra_policy_kwargs():
