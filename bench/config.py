@@ -471,7 +471,7 @@ def model_kwargs(algo: str, hp: dict[str, Any], action_dim: int | None = None) -
     if hp.get("learning_rate_schedule") == "linear":
         lr0 = float(hp["learning_rate"])
         kwargs["learning_rate"] = LinearSchedule(lr0)
-    if hp.get("clip_range_schedule") == "linear":  # SB3's own class: the model loads without the suite
+    if hp.get("clip_range_schedule") == "linear":  # SB3's own class: no suite import to unpickle it
         from stable_baselines3.common.utils import LinearSchedule as SB3Linear
 
         kwargs["clip_range"] = SB3Linear(float(hp["clip_range"]), 0.0, 1.0)
