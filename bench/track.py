@@ -171,7 +171,7 @@ class MlflowTracker:
         import pandas as pd
         from mlflow.entities import Metric
 
-        from bench.callbacks import SUCCESS_COLUMN
+        success = "is_success"  # bench.callbacks.SUCCESS_COLUMN (not imported: track sits below callbacks)
 
         if self.client is None:
             self.start()
@@ -182,8 +182,8 @@ class MlflowTracker:
             if int(step) in self.logged:
                 continue
             values = {"eval/mean_return": rows["return"].mean(), "eval/mean_length": rows["length"].mean()}
-            if SUCCESS_COLUMN in rows and rows[SUCCESS_COLUMN].notna().any():
-                values["eval/success_rate"] = rows[SUCCESS_COLUMN].dropna().astype(bool).mean()
+            if success in rows and rows[success].notna().any():
+                values["eval/success_rate"] = rows[success].dropna().astype(bool).mean()
             metrics += [Metric(k, float(v), now, int(step)) for k, v in values.items()]
             self.logged.add(int(step))
         for i in range(0, len(metrics), 1000):

@@ -6,8 +6,9 @@ zoo keys: ``n_timesteps`` (the budget), ``n_envs``, ``normalize`` (bool or a ``d
 string), ``policy_kwargs`` (a ``dict(...)`` string), ``lin_X`` schedules, ``noise_type`` /
 ``noise_std``, and wrappers the suite cannot build (``env_wrapper``, ``frame_stack``, ...).
 
-:func:`file_layer` turns the env's entry into one layer of suite hyperparameters (validated by
-:mod:`bench.config` like any other layer), labelled with the file and the entry it came from.
+:func:`zoo_layer` turns the env's entry into one layer of suite hyperparameters (validated by
+:mod:`bench.config` like any other layer, which calls it: this module imports nothing of
+``bench.config``, it is given the algorithm's keys), labelled with the file and the entry.
 The zoo ``eval``-s its strings; here :func:`literal` reads them with :mod:`ast`: ``dict(...)``
 calls with keyword arguments, lists, tuples, mappings, numbers, strings, booleans, ``None``, and
 activation classes by name (``nn.ReLU``, ``th.nn.Tanh``, ``torch.nn.GELU``). Anything else
@@ -21,14 +22,14 @@ import ast
 import re
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Collection
 
 import yaml
 
 from bench.errors import UserError
 
-__all__ = ["ZooClass", "literal", "is_zoo_mapping", "select_entry", "to_suite", "file_layer",
-           "default_budget", "hyperparam_sources", "zoo_algo_name"]
+__all__ = ["ZooClass", "literal", "is_zoo_mapping", "select_entry", "to_suite", "zoo_layer", "default_budget",
+           "zoo_algo_name"]
 
 ENV_ID = re.compile(r"^(?:[\w.\-]+[:/])?(?P<name>[\w.\-]+?)-v(?P<version>\d+)$")
 SPECIAL_ENTRIES = ("default", "atari")
@@ -148,13 +149,13 @@ def select_entry(data: dict[str, Any], env: str, path: Path) -> tuple[str, dict[
                     f"it has {', '.join(ids[:12])}{' ...' if len(ids) > 12 else ''}: pick another --env or file")
 
 
-def to_suite(entry: dict[str, Any], algo: str, where: str) -> dict[str, Any]:
+def to_suite(entry: dict[str, Any], algo: str, where: str, schema: Collection[str],
+             activations: dict[str, str]) -> dict[str, Any]:
     """A zoo entry as suite hyperparameters (``n_timesteps`` left out: see :func:`default_budget`).
-    Keys that are neither the algorithm's constructor arguments nor zoo keys the suite honours
-    are refused with one line naming the key and ``where``."""
-    from bench.config import ACTIVATIONS, algo_schema
-
-    schema = algo_schema(algo)
+    ``schema``: the algorithm's hyperparameter keys (:func:`bench.config.algo_schema`);
+    ``activations``: suite name -> torch class name (:data:`bench.config.ACTIVATIONS`). Keys that are
+    neither constructor arguments nor zoo keys the suite honours are refused with one line naming
+    the key and ``where``."""
     out: dict[str, Any] = {}
     for key, value in entry.items():
         if key in REFUSED:
@@ -166,7 +167,7 @@ def to_suite(entry: dict[str, Any], algo: str, where: str) -> dict[str, Any]:
             out.update(_normalize(value, where))
         elif key == "policy_kwargs":
             kwargs = literal(value, f"policy_kwargs ({where})") if isinstance(value, str) else value
-            out.update(_policy_kwargs(kwargs, where, ACTIVATIONS))
+            out.update(_policy_kwargs(kwargs, where, activations))
         elif isinstance(value, str) and value.startswith("lin_"):
             if key not in SCHEDULE_KEYS or SCHEDULE_KEYS[key] not in schema:
                 raise UserError(f"rl-zoo3 schedule '{key}: {value}' ({where}) cannot be honoured: the suite has "
@@ -255,23 +256,23 @@ def zoo_algo_name(stem: str) -> str:
     return ZOO_ALGO_NAMES.get(stem, stem)
 
 
-def file_layer(path: Path, algo: str, env: str) -> tuple[str, dict[str, Any]]:
-    """One layer for :func:`bench.config.resolve_with_sources`: ``(label, hyperparameters)``.
-    A suite file (or a ``bench tune`` best file) as :func:`bench.config.read_hyperparams_file`
-    reads it; an rl-zoo3 file as its entry for ``env``, labelled ``<file> entry <id> (rl-zoo3)``."""
-    from bench.config import read_hyperparams_file
+def zoo_layer(path: Path, algo: str, env: str, schema: Collection[str],
+              activations: dict[str, str]) -> tuple[str, dict[str, Any]] | None:
+    """One layer for :func:`bench.config.resolve_with_sources`: ``(label, hyperparameters)`` of an
+    rl-zoo3 file's entry for ``env``, labelled ``<file> entry <id> (rl-zoo3)``; None for any other
+    file (a suite file or a ``bench tune`` best file, which the caller reads)."""
     from bench.registry import ALGOS
 
     data = _load(path)
     if not is_zoo_mapping(data):
-        return str(path), read_hyperparams_file(path)
+        return None
     stem = zoo_algo_name(Path(path).stem)
     if stem in ALGOS and stem != algo:
         raise UserError(f"'{path}' is rl-zoo3's file for {stem}, not {algo}; pass --algo {stem} or {algo}'s file")
     name, entry, note = select_entry(data, env, Path(path))
     where = f"{path} entry {name} (rl-zoo3)"
     _note(f"note: {path}: {note}" if note else "")
-    return where, to_suite(entry, algo, where)
+    return where, to_suite(entry, algo, where, schema, activations)
 
 
 _NOTED: set[str] = set()
@@ -297,13 +298,3 @@ def default_budget(path: Path | None, env: str) -> int:
         raise UserError(f"{path} entry {name} has no n_timesteps; pass --timesteps")
     raise UserError("--timesteps is required (it may be left out only with --hyperparams naming an rl-zoo3 file "
                     "whose entry has n_timesteps); pass e.g. --timesteps 100000")
-
-
-def hyperparam_sources(spec) -> dict[str, str]:
-    """Where each resolved hyperparameter of ``spec`` came from (the manifest's ``hyperparams_sources``:
-    ``class default``, ``suite default``, ``tuned.yaml envs.Hopper-v5.ppo``, ``<file> entry
-    Hopper-v4 (rl-zoo3)``, ``--set``)."""
-    from bench.config import resolve_with_sources
-
-    resolved = resolve_with_sources(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
-    return {k: where for k, (_v, where) in resolved.items()}

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from bench.config import RunSpec
+from bench.config import ACTIVATIONS, RunSpec, algo_schema
 from bench.errors import UserError
 from bench.export import export_zoo, zoo_algo
 from bench.zoo import to_suite
@@ -51,7 +51,7 @@ def test_export_writes_the_zoo_layout_and_a_model_card(run_dir, tmp_path):
     assert config == {"learning_rate": "lin_0.0003", "n_envs": 1, "n_epochs": 2, "n_steps": 256, "n_timesteps": 1024,
                       "normalize": "dict(norm_obs=True, norm_reward=True)", "policy": "MlpPolicy",
                       "policy_kwargs": "dict(net_arch=[32, 32], activation_fn=nn.ReLU)"}
-    back = to_suite(config, "ppo", "config.yml")  # what bench train --hyperparams would read from it
+    back = to_suite(config, "ppo", "config.yml", algo_schema("ppo"), ACTIVATIONS)  # what --hyperparams reads
     assert all(manifest["hyperparams"][k] == v for k, v in back.items()), back
     args = yaml.safe_load((exp / "Pendulum-v1" / "args.yml").read_text())
     assert (args["env"], args["algo"], args["env_kwargs"], args["n_timesteps"]) == ("Pendulum-v1", "ppo", None, 1024)

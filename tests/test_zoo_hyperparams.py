@@ -12,15 +12,24 @@ import pytest
 import torch.nn as nn
 import yaml
 
-from bench.config import model_kwargs, resolve_hyperparams, resolve_with_sources
+from bench.config import ACTIVATIONS, algo_schema, model_kwargs, resolve_hyperparams, resolve_with_sources
 from bench.errors import UserError
-from bench.zoo import ZooClass, default_budget, file_layer, literal, to_suite
+from bench.zoo import ZooClass, default_budget, literal, zoo_layer
+from bench.zoo import to_suite as _to_suite
 
 ZOO = Path(__file__).parent / "data" / "zoo"
 
 
 def _entry(algo: str, env: str) -> dict:
     return yaml.safe_load((ZOO / f"{algo}.yml").read_text())[env]
+
+
+def to_suite(entry: dict, algo: str, where: str) -> dict:
+    return _to_suite(entry, algo, where, algo_schema(algo), ACTIVATIONS)
+
+
+def file_layer(path: Path, algo: str, env: str):
+    return zoo_layer(path, algo, env, algo_schema(algo), ACTIVATIONS)
 
 
 def _bench(*args: str, cwd: Path) -> subprocess.CompletedProcess:
