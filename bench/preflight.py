@@ -17,6 +17,7 @@ from bench.config import RunSpec, resolve_hyperparams
 from bench.errors import UserError
 from bench.io import read_json
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
+from bench.track import check_tracking
 
 MANIFEST = "manifest.json"
 
@@ -48,6 +49,7 @@ def check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
     hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
     if spec.tensorboard:
         check_tensorboard()
+    check_tracking(spec)  # --track: the store opened here, by the driver, before any worker writes to it
     return env, algo, hp
 
 

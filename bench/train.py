@@ -34,7 +34,7 @@ import numpy as np
 
 from bench import __version__
 from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
-from bench.config import RunSpec, model_kwargs
+from bench.config import RunSpec, model_kwargs, resolve_with_sources
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir
 from bench.paths import shown_path
@@ -44,6 +44,7 @@ from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
 from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
                                 _remove_created, _remove_empty_parents, rounded_budget)
+from bench.track import start_tracker
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 
 __all__ = ["EVAL_COLUMNS", "Diverged", "OnEval", "TrainResult", "run_dir_for", "train", "rounded_budget"]
@@ -155,6 +156,8 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         manifest["sessions"] = [*manifest["sessions"], session]
         manifest.pop("session", None)
         write_manifest(status, steps, **extra)
+        if tracker is not None:  # --track: the tracker's run ends with the session
+            tracker.finish(run_dir / MANIFEST, status)
 
     def checkpoint() -> None:
         steps = int(model.num_timesteps)
@@ -168,6 +171,8 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         write_manifest("running", steps, checkpoint_steps=steps)
 
     rows: list[dict] = []
+    tracker = start_tracker(spec, run_dir, hp, manifest)  # --track (bench.track): None without it
+    on_eval = tracker.after_eval(on_eval) if tracker is not None else on_eval
     hook = OnEvalHook(on_eval) if on_eval is not None else None
     try:  # from the manifest's first write on, an interrupt (Ctrl-C, SIGTERM) is recorded in it
         if resume and (run_dir / "eval.csv").is_file():
@@ -257,6 +262,9 @@ def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], ol
         "hyperparams_file": shown_path(spec.hyperparams_file) if spec.hyperparams_file else None,
         "overrides": spec.overrides,
         "hyperparams": _jsonish(hp),
+        "hyperparams_sources": {k: where for k, (_v, where) in  # per key: class/suite default, preset, file, --set
+                                resolve_with_sources(spec.algo, spec.env, spec.preset, spec.hyperparams_file,
+                                                     spec.overrides).items()},
         "algo_class": algo_entry.class_path,
         "timesteps": spec.timesteps,
         "steps_done": start_steps,

@@ -31,11 +31,16 @@ def model_kwargs(algo: str, hp: dict[str, Any], action_dim: int | None = None) -
         policy_kwargs["log_std_init"] = hp["log_std_init"]
     if hp.get("ortho_init") is not None:
         policy_kwargs["ortho_init"] = hp["ortho_init"]
+    policy_kwargs.update(hp.get("policy_kwargs_extra") or {})
     if policy_kwargs:
         kwargs["policy_kwargs"] = policy_kwargs
     if hp.get("learning_rate_schedule") == "linear":
         lr0 = float(hp["learning_rate"])
         kwargs["learning_rate"] = LinearSchedule(lr0)
+    if hp.get("clip_range_schedule") == "linear":  # SB3's own class: no suite import to unpickle it
+        from stable_baselines3.common.utils import LinearSchedule as SB3Linear
+
+        kwargs["clip_range"] = SB3Linear(float(hp["clip_range"]), 0.0, 1.0)
     if hp.get("noise_type", "none") not in ("none", None) and action_dim:
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
