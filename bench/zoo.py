@@ -269,8 +269,10 @@ def zoo_layer(path: Path, algo: str, env: str, schema: Collection[str],
     stem = zoo_algo_name(Path(path).stem)
     if stem in ALGOS and stem != algo:
         raise UserError(f"'{path}' is rl-zoo3's file for {stem}, not {algo}; pass --algo {stem} or {algo}'s file")
+    from bench.paths import shown_path
+
     name, entry, note = select_entry(data, env, Path(path))
-    where = f"{path} entry {name} (rl-zoo3)"
+    where = f"{shown_path(path)} entry {name} (rl-zoo3)"  # recorded in the manifest: never absolute
     _note(f"note: {path}: {note}" if note else "")
     return where, to_suite(entry, algo, where, schema, activations)
 

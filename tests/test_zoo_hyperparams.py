@@ -14,6 +14,7 @@ import yaml
 
 from bench.config import ACTIVATIONS, algo_schema, model_kwargs, resolve_hyperparams, resolve_with_sources
 from bench.errors import UserError
+from bench.paths import shown_path
 from bench.zoo import ZooClass, default_budget, literal, zoo_layer
 from bench.zoo import to_suite as _to_suite
 
@@ -63,7 +64,7 @@ def test_literal_refuses_anything_that_is_not_a_literal(text, tmp_path, monkeypa
 # -------------------------------------------------------------------------------- entries
 def test_hopper_v5_takes_the_hopper_v4_entry_with_its_sources(capsys):
     full = resolve_with_sources("ppo", "Hopper-v5", "tuned", ZOO / "ppo.yml")
-    where = f"{ZOO / 'ppo.yml'} entry Hopper-v4 (rl-zoo3)"
+    where = f"{shown_path(ZOO / 'ppo.yml')} entry Hopper-v4 (rl-zoo3)"
     for key, value in {"gamma": 0.999, "n_steps": 512, "batch_size": 32, "learning_rate": 9.80828e-05,
                        "normalize": True, "activation_fn": "relu", "log_std_init": -2.0, "ortho_init": False,
                        "net_arch": {"pi": [256, 256], "vf": [256, 256]}}.items():
@@ -77,7 +78,7 @@ def test_hopper_v5_takes_the_hopper_v4_entry_with_its_sources(capsys):
 
 def test_an_env_without_entry_takes_default_and_an_unknown_one_is_named(tmp_path):
     layer = file_layer(ZOO / "ppo.yml", "ppo", "Pusher-v5")
-    assert layer == (f"{ZOO / 'ppo.yml'} entry default (rl-zoo3)", {"policy": "MlpPolicy"})
+    assert layer == (f"{shown_path(ZOO / 'ppo.yml')} entry default (rl-zoo3)", {"policy": "MlpPolicy"})
     path = tmp_path / "tqc.yml"  # two real entries, no default
     path.write_text(yaml.safe_dump({env: _entry("tqc", env) for env in ("Hopper-v4", "Pendulum-v1")}))
     with pytest.raises(UserError, match=r"has no entry for Pusher-v5 .*; it has Hopper-v4, Pendulum-v1: "):
@@ -151,7 +152,7 @@ def test_train_from_a_zoo_entry_records_its_budget_and_sources(tmp_path):
     assert m["timesteps"] == 512 and m["steps_done"] == 512 and m["status"] == "complete"
     hp, src = m["hyperparams"], m["hyperparams_sources"]
     assert (hp["n_envs"], hp["gamma"], hp["use_sde"], hp["n_steps"]) == (4, 0.9, True, 64)
-    assert src["gamma"] == src["use_sde"] == src["n_envs"] == f"{path} entry Pendulum-v1 (rl-zoo3)"
+    assert src["gamma"] == src["use_sde"] == src["n_envs"] == "ppo.yml entry Pendulum-v1 (rl-zoo3)"  # relative to cwd
     assert src["n_steps"] == "--set" and src["vf_coef"] == "class default" and src["normalize"] == "suite default"
 
 
@@ -161,7 +162,7 @@ def test_train_refuses_a_wrapper_entry_and_an_unknown_key_in_one_line(tmp_path):
                   "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert proc.returncode == 2 and not (tmp_path / "out").exists()
     assert proc.stderr.strip().splitlines()[-1] == (
-        f"error: rl-zoo3 key 'env_wrapper' ({ZOO / 'ppo.yml'} entry CarRacing-v3 (rl-zoo3)) cannot be honoured: "
+        f"error: rl-zoo3 key 'env_wrapper' ({shown_path(ZOO / 'ppo.yml')} entry CarRacing-v3 (rl-zoo3)) cannot be honoured: "
         "the suite wraps envs through its registry entry (a wrapper per algorithm), not per file; "
         "remove it from a copy of the entry")
     data = {"Pendulum-v1": {**_entry("ppo", "Pendulum-v1"), "n_evaluations": 5}}
@@ -171,7 +172,7 @@ def test_train_refuses_a_wrapper_entry_and_an_unknown_key_in_one_line(tmp_path):
                   "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert proc.returncode == 2 and not (tmp_path / "out").exists()
     err = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert len(err) == 1 and f"unknown key 'n_evaluations' in rl-zoo3 {path} entry Pendulum-v1" in err[0]
+    assert len(err) == 1 and "unknown key 'n_evaluations' in rl-zoo3 ppo.yml entry Pendulum-v1" in err[0]
 
 
 def test_a_zoo_file_of_another_algorithm_is_refused(tmp_path):

@@ -16,6 +16,7 @@ import yaml
 from bench.config.presets import DEFAULT_PRESET, preset_layers
 from bench.config.ranges import check_range
 from bench.errors import UserError
+from bench.paths import shown_path
 
 # Suite keys: name -> (accepted types, default, help).  None in types = "may be null".
 SUITE_KEYS: dict[str, tuple[tuple, Any, str]] = {
@@ -249,7 +250,7 @@ def resolve_with_sources(
         from bench.zoo import zoo_layer  # an rl-zoo3 file (per-env entries): its entry for env
 
         zoo = zoo_layer(hyperparams_file, algo, env, algo_schema(algo), ACTIVATIONS)
-        layers.append(zoo or (str(hyperparams_file), read_hyperparams_file(hyperparams_file)))
+        layers.append(zoo or (shown_path(hyperparams_file), read_hyperparams_file(hyperparams_file)))
     if overrides:
         layers.append(("--set", overrides))
     for where, layer in layers:
