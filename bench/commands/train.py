@@ -8,6 +8,7 @@ from pathlib import Path
 
 def add_parser(sub) -> argparse.ArgumentParser:
     from bench.config import available_presets
+    from bench.track import add_arguments as add_tracking_arguments
 
     p = sub.add_parser(
         "train", help="train an algorithm on an environment into run folders",
@@ -19,11 +20,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     seeds.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     seeds.add_argument("--seeds", help="several seeds, e.g. 0-4 or 0,2,5 (run --workers at a time)")
     p.add_argument("--workers", type=int, default=1, help="parallel processes for --seeds (1 torch thread each)")
-    p.add_argument("--timesteps", type=int, required=True, help="training budget in environment steps")
+    p.add_argument("--timesteps", type=int, default=None,
+                   help="training budget in environment steps (default: n_timesteps of an rl-zoo3 --hyperparams file)")
     p.add_argument("--preset", default="tuned",
                    help=f"hyperparameter preset: {', '.join(available_presets())} (default tuned; see `bench list`)")
     p.add_argument("--hyperparams", type=Path, default=None, metavar="FILE",
-                   help="YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file)")
+                   help="YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file, or an "
+                        "rl-zoo3 hyperparams/<algo>.yml: the env's entry)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one hyperparameter (repeatable), e.g. --set learning_rate=1e-3")
     p.add_argument("--out", type=Path, default=None,
@@ -40,29 +43,39 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="delete an existing run folder and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=1, help="torch threads for a single run (default 1)")
+    add_tracking_arguments(p)
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
     from bench.config import RunSpec, default_results, parse_set
-    from bench.errors import UserError
-    from bench.train import parse_seeds, train, train_many
+    from bench.errors import CommandFailed, UserError
+    from bench.grid.pool import parse_seeds, train_many
+    from bench.train import train
 
     if args.resume and args.force:
         raise UserError("--resume and --force exclude each other: --resume continues a run, --force deletes it")
-    spec = RunSpec(env=args.env, algo=args.algo.lower(), seed=args.seed, timesteps=args.timesteps,
+    from bench.zoo import default_budget
+
+    timesteps = args.timesteps if args.timesteps is not None else default_budget(args.hyperparams, args.env)
+    spec = RunSpec(env=args.env, algo=args.algo.lower(), seed=args.seed, timesteps=timesteps,
                    preset=args.preset, hyperparams_file=args.hyperparams, overrides=parse_set(args.set),
                    out=args.out or default_results(), eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                    checkpoint_freq=args.checkpoint_freq, checkpoint_minutes=args.checkpoint_minutes,
                    tensorboard=args.tensorboard, resume=args.resume, force=args.force,
-                   progress=not args.no_progress, torch_threads=args.threads)
+                   progress=not args.no_progress, torch_threads=args.threads,
+                   track=args.track, tracking_uri=args.tracking_uri)
     if args.seeds is None:
         result = train(spec)
         _summary([(spec.seed, str(result.run_dir), result.manifest, None)], result.evals)
         return 0
     results = train_many(spec, parse_seeds(args.seeds), args.workers)
     _summary(results, None)
+    reasons = [f"seed {seed}: {err[len('error: '):]}" for seed, _d, _m, err in sorted(results, key=lambda r: r[0])
+               if err and err.startswith("error: ")]
+    if reasons:  # a full disk, bad input found late: the workers' own one-line reasons, exit 1
+        raise CommandFailed("; ".join(reasons))
     return 1 if any(err for *_x, err in results) else 0
 
 
