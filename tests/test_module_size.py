@@ -7,9 +7,7 @@ MAX_LINES = 400
 
 # Modules allowed over MAX_LINES for now, each with who owns shrinking it (issue 29). A file that
 # drops to MAX_LINES or below must leave this list (the second test says so), so it cannot grow back.
-ALLOWED = {
-    "bench/cto/optimize.py": "the engineer working in bench/cto and bench/ctorl",
-}
+ALLOWED: dict[str, str] = {}
 
 
 def _lengths() -> dict[str, int]:
