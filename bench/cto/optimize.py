@@ -35,23 +35,20 @@ result as an uninterrupted one.
 
 from __future__ import annotations
 
-import io
-import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from bench.cto.trajectory import Parametrisation, knots_to_actions, objective
+from bench.cto.checkpoint import (StageResult, _partial_path, _stage_path, check_resume, load_stage,  # noqa: F401
+                                  save_stage)
+from bench.cto.evaluator import (ENV_IDS, ENV_KWARGS, ENV_VERSIONS, RESET_SEED, TASK_HEIGHT_RANGE,  # noqa: F401
+                                 Evaluator, env_id_for, make_env)
+from bench.cto.trajectory import Parametrisation
 from bench.errors import UserError
 
-ENV_IDS = {"hurdle": "LaikagoHurdle-v0", "jump_up": "LaikagoJumpUp-v0"}
-ENV_VERSIONS = ("v0", "v1")  # envs/__init__.py: v1 = 5 ms physics (its own buffers)
-TASK_HEIGHT_RANGE = (0.0, 0.4)  # the envs' per-reset height range U[0, 0.4]
-RESET_SEED = 0
-ENV_KWARGS = {"reset_noise_scale": 0.0}
 
 
 @dataclass
@@ -79,6 +76,8 @@ class CTOConfig:
     val_trials: int = 32
     select_trials: int = 24
     init: str | None = None  # a buffer whose stage-k keyframes start stage k (sigma_warm), e.g. v0's
+    starts: str | None = None  # a harvest folder (bench.cto.harvest): running starts instead of perturbed standing
+    start_base: str = "fit"  # with starts: "fit" (keyframes fitted to the policy's actions) or "policy" (added to them)
 
     @property
     def par(self) -> Parametrisation:
@@ -93,9 +92,9 @@ class CTOConfig:
         return self.perturbations > 0
 
     def heights(self) -> list[float]:
-        if self.stages == 1:
-            return [float(self.max_height)]
-        return [round(float(h), 6) for h in np.linspace(0.0, self.max_height, self.stages)]
+        from bench.cto.harvest import stage_heights
+
+        return stage_heights(self.stages, self.max_height)
 
     def validate(self) -> None:
         from bench.cto.trajectory import GAITS
@@ -112,6 +111,10 @@ class CTOConfig:
         for name in ("joint_noise", "speed_noise"):
             if not (0 <= getattr(self, name) < float("inf")):
                 raise UserError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {getattr(self, name)}")
+        if self.start_base not in ("fit", "policy") or (self.start_base == "policy" and not self.starts):
+            raise UserError(f"--start-base must be fit or policy, and policy needs --starts; got '{self.start_base}'")
+        if self.starts is not None and self.perturbations < 1:
+            raise UserError("--starts needs --perturbations K >= 1 (the K harvested starts of each generation)")
         if not (0 < self.target <= 1):
             raise UserError(f"--target must be in (0, 1] (a success rate), got {self.target}")
         if self.stages < 1:
@@ -136,75 +139,16 @@ class CTOConfig:
 
     def settings(self) -> dict:
         """What must match for a resume (workers may differ: results do not depend on it).
-        The v2 fields appear only when they differ from v0's behaviour, so v0 run folders resume."""
+        The v2 fields appear only when they differ from v0's behaviour, so v0 run folders resume; the
+        running-start fields only when set, so robust (v2) run folders written before them resume."""
         d = asdict(self)
         d.pop("workers")
         v0 = CTOConfig()
         for k in ("env_version", "gait", "perturbations", "joint_noise", "speed_noise", "target", "val_trials",
-                  "select_trials", "init"):
-            if not self.robust and d[k] == getattr(v0, k):
+                  "select_trials", "init", "starts", "start_base"):
+            if (not self.robust or k in ("starts", "start_base")) and d[k] == getattr(v0, k):
                 d.pop(k)
         return d
-
-
-@dataclass
-class StageResult:
-    stage: int
-    height: float
-    best_params: np.ndarray
-    best_objective: float
-    is_success: bool
-    first_success_iteration: int | None
-    iterations: int
-    evaluations: int
-    wall_s: float
-    final_sigma: float
-    history: list[dict] = field(default_factory=list)
-
-    def summary(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k not in ("best_params", "history")}
-        return d
-
-
-def env_id_for(task: str, version: str = "v0") -> str:
-    """The Gymnasium id of ``task`` at env ``version`` (``LaikagoHurdle-v1``)."""
-    return ENV_IDS[task][: -len("v0")] + version
-
-
-def make_env(task: str, version: str = "v0", **extra):
-    import gymnasium as gym
-
-    import envs  # noqa: F401  (registers the ids)
-
-    return gym.make(env_id_for(task, version), **ENV_KWARGS, **extra)
-
-
-class Evaluator:
-    """Evaluate populations of keyframe vectors at one block height with OpenLoopRollout."""
-
-    def __init__(self, task: str, height: float, x: float, par: Parametrisation, workers: int,
-                 version: str = "v0"):
-        from envs.laikago import OpenLoopRollout
-
-        self.env = make_env(task, version)
-        self.env.reset(seed=RESET_SEED, options={"height": float(height), "x": float(x)})
-        self.task = self.env.unwrapped.current_task
-        self.par = par
-        self.ro = OpenLoopRollout(self.env, nthread=workers)
-        self.evaluations = 0
-
-    def rollout(self, xs: np.ndarray):
-        acts = knots_to_actions(np.asarray(xs), self.par)
-        return self.ro.run(acts, tasks=[self.task] * len(acts))
-
-    def __call__(self, xs: np.ndarray):
-        res = self.rollout(xs)
-        self.evaluations += len(xs)
-        return objective(res), res
-
-    def close(self):
-        self.ro.close()
-        self.env.close()
 
 
 def run_stage(ev: Evaluator, mean: np.ndarray, sigma: float, cfg: CTOConfig, stage: int, seed: int,
@@ -296,58 +240,15 @@ def make_evaluator(cfg: CTOConfig, k: int, h: float) -> Evaluator:
     """Stage k's evaluator: nominal (v0) or robust over the stage's K perturbed starts (v2)."""
     if not cfg.robust:
         return Evaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers, cfg.env_version)
+    if cfg.starts:
+        from bench.cto.running import HarvestEvaluator
+
+        return HarvestEvaluator(cfg, k, h)
     from bench.cto.robust import RobustEvaluator, stage_perturbations
 
     return RobustEvaluator(cfg.task, h, cfg.x, cfg.par, cfg.workers,
                            lambda g: stage_perturbations(cfg, k, "opt", g), cfg.target,
                            version=cfg.env_version, select=stage_perturbations(cfg, k, "select"))
-
-
-# ------------------------------------------------------------------ checkpoints
-def _stage_path(out: Path, k: int) -> Path:
-    return out / "stages" / f"stage_{k:02d}.npz"
-
-
-def _partial_path(out: Path, k: int) -> Path:
-    return out / "stages" / f"stage_{k:02d}.partial.pkl"
-
-
-def save_stage(out: Path, r: StageResult) -> None:
-    from bench.io import atomic_path
-
-    meta = json.dumps(r.summary())
-    hist = json.dumps(r.history)
-    buf = io.BytesIO()
-    np.savez(buf, best_params=r.best_params, meta=np.array(meta), history=np.array(hist))
-    with atomic_path(_stage_path(out, r.stage)) as tmp:
-        tmp.write_bytes(buf.getvalue())
-
-
-def load_stage(out: Path, k: int) -> StageResult | None:
-    p = _stage_path(out, k)
-    if not p.exists():
-        return None
-    with np.load(p) as z:
-        meta = json.loads(str(z["meta"]))
-        hist = json.loads(str(z["history"]))
-        params = z["best_params"].copy()
-    return StageResult(best_params=params, history=hist, **meta)
-
-
-def check_resume(out: Path, mode: str, cfg: CTOConfig, extra: dict | None = None) -> None:
-    """Refuse to resume into a folder that holds a run with other settings."""
-    from bench.io import atomic_write_json, read_json
-
-    p = out / "settings.json"
-    want = {"mode": mode, **cfg.settings(), **(extra or {})}
-    if p.exists():
-        have = read_json(p)
-        if have != want:
-            diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
-            raise UserError(f"{out} holds a {have.get('mode')} run with other settings ({', '.join(diff)}); "
-                            f"use another --out or the same settings to resume")
-    else:
-        atomic_write_json(p, want)
 
 
 # ------------------------------------------------------------------ runs
@@ -364,6 +265,10 @@ def run_curriculum(cfg: CTOConfig, out: Path, log: Callable[[str], None] = print
     for k, h in enumerate(cfg.heights()):
         if inits is not None:
             mean, sigma = inits[k], cfg.sigma_warm
+        elif cfg.starts and k == 0:  # running starts: stage 0 from the policy's own actions
+            from bench.cto.running import fitted_mean
+
+            mean = fitted_mean(cfg, k, h) if cfg.start_base == "fit" else np.zeros(cfg.par.dim)
         r = load_stage(out, k)
         if r is not None:
             log(f"stage {k} h {h:.2f}: resumed from checkpoint (best {r.best_objective:.2f}, "
