@@ -42,9 +42,10 @@ from typing import Any
 import numpy as np
 
 from bench.errors import CommandFailed, UserError, disk_error_line
-from bench.io import ensure_writable_dir, read_json
+from bench.io import ensure_writable_dir
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
+from bench.runfolder import MANIFEST, RunFolder, find_runs  # noqa: F401 - find_runs: public here too
 from bench.sweep import MAX_SWEEP_VALUES, check_sweep, parse_sweep  # noqa: F401 - public here too
 from bench.tables import TEST_SEED_BASE, budget_table, staged, write_tables
 
@@ -57,23 +58,6 @@ final model; the report flags it with its steps).  ``running``, ``interrupted`` 
 
 
 # ----------------------------------------------------------------------------- runs
-def find_runs(root: Path) -> list[Path]:
-    """Every run folder (a folder holding manifest.json) under ``root``."""
-    root = Path(root)
-    if not root.exists():
-        raise UserError(f"--runs folder '{root}' does not exist; point it at a folder of run folders "
-                        f"(e.g. results/)")
-    if not root.is_dir():
-        raise UserError(f"--runs '{root}' is a file, not a folder; point it at a folder of run folders "
-                        f"(e.g. results/)")
-    if (root / "manifest.json").is_file():
-        return [root]
-    # bench tune's trial folders (tune-*/) are not benchmark runs: evaluate them by pointing --runs inside
-    return sorted(p.parent for p in root.rglob("manifest.json")
-                  if "checkpoints" not in p.parts
-                  and not any(part.startswith("tune-") for part in p.relative_to(root).parts))
-
-
 @dataclass
 class LoadedRun:
     run_dir: Path
@@ -89,20 +73,15 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
     """The run's manifest, checked for what evaluation needs; ValueError with the reason if not."""
     from bench.registry import get_algo, get_env
 
-    try:
-        manifest = read_json(Path(run_dir) / "manifest.json")
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"unreadable manifest.json ({exc})") from None
-    if not isinstance(manifest, dict):
-        raise ValueError(f"manifest.json is not a JSON object (it holds {type(manifest).__name__})")
+    manifest = RunFolder(run_dir).read_manifest()  # ManifestError (a ValueError): missing, unreadable, no object
     for key in ("env", "algo", "seed"):
         if key not in manifest:
-            raise ValueError(f"manifest.json lacks '{key}'")
+            raise ValueError(f"{MANIFEST} lacks '{key}'")
     hp = manifest.get("hyperparams", {})
     if hp is None:
-        raise ValueError("manifest.json has \"hyperparams\": null (expected the resolved hyperparameters)")
+        raise ValueError(f"{MANIFEST} has \"hyperparams\": null (expected the resolved hyperparameters)")
     if not isinstance(hp, dict):
-        raise ValueError(f"manifest.json hyperparams is not a mapping ({type(hp).__name__})")
+        raise ValueError(f"{MANIFEST} hyperparams is not a mapping ({type(hp).__name__})")
     if manifest.get("status") not in COUNTED_STATUSES:
         raise ValueError(f"run status is '{manifest.get('status')}' (not {' or '.join(COUNTED_STATUSES)}); "
                          f"finish it with bench train --resume")
@@ -121,16 +100,17 @@ def load_run(run_dir: Path) -> LoadedRun:
     from bench.registry import get_algo
 
     run_dir = Path(run_dir)
+    folder = RunFolder(run_dir)
     manifest = read_manifest(run_dir)
-    if not (run_dir / "model.zip").is_file():
+    if not folder.model.is_file():
         raise ValueError("no final model.zip")
     cls = get_algo(manifest["algo"]).load_class()
     try:
-        model = cls.load(str(run_dir / "model.zip"), device="cpu")
+        model = cls.load(str(folder.model), device="cpu")
     except Exception as exc:  # noqa: BLE001 - a corrupt zip is a reason to skip, not to stop
         raise ValueError(f"model.zip does not load ({type(exc).__name__}: {exc})") from None
     loaded = LoadedRun(run_dir, manifest, model)
-    vn = run_dir / "vecnormalize.pkl"
+    vn = folder.vecnormalize
     if (manifest.get("hyperparams") or {}).get("normalize"):
         if not vn.is_file():
             raise ValueError("the run normalised observations but vecnormalize.pkl is missing")
@@ -302,7 +282,7 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     swept = parse_sweep(sweep)
     run_dirs = find_runs(runs)
     if not run_dirs:
-        raise UserError(f"no run folders (no manifest.json) under '{runs}'; point --runs at the folder "
+        raise UserError(f"no run folders (no {MANIFEST}) under '{runs}'; point --runs at the folder "
                         f"`bench train --out` wrote")
     envs_of = {}
     for d in run_dirs:

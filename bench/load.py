@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import UserError
+from bench.runfolder import MANIFEST, RunFolder
 
 __all__ = ["load_run"]
 
@@ -30,8 +31,9 @@ def load_run(path: str | Path, render_mode: str | None = None) -> tuple[Any, Any
     from bench.vecenv import wrap_normalize
 
     run_dir = Path(path)
-    if not (run_dir / "manifest.json").is_file():
-        raise UserError(f"'{run_dir}' is not a run folder (no manifest.json); pass a folder written by "
+    folder = RunFolder(run_dir)
+    if not folder.has_manifest():
+        raise UserError(f"'{run_dir}' is not a run folder (no {MANIFEST}); pass a folder written by "
                         f"bench train, e.g. runs/results/Hopper-v5/ppo/seed0")
     try:
         loaded = load_model(run_dir)
@@ -41,5 +43,5 @@ def load_run(path: str | Path, render_mode: str | None = None) -> tuple[Any, Any
     entry, algo = get_env(manifest["env"]), get_algo(manifest["algo"])
     venv = DummyVecEnv([lambda: Monitor(algo.wrap_env(entry.make(render_mode=render_mode), hp, entry,
                                                       training=False))])
-    env = wrap_normalize(venv, hp, run_dir / "vecnormalize.pkl", training=False)
+    env = wrap_normalize(venv, hp, folder.vecnormalize, training=False)
     return loaded.model, env

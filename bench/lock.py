@@ -45,9 +45,11 @@ GRACE_S = 60.0           # after SIGTERM, a worker that has not ended is SIGKILL
 
 
 def lock_path_for_run(run_dir: Path) -> Path:
-    """A run folder's lock file: beside the folder (``.seed0.lock``), not in it."""
-    run_dir = Path(run_dir)
-    return run_dir.parent / f".{run_dir.name}.lock"
+    """A run folder's lock file: beside the folder (``.seed0.lock``), not in it
+    (:attr:`bench.runfolder.RunFolder.lock`)."""
+    from bench.runfolder import RunFolder
+
+    return RunFolder(run_dir).lock
 
 
 def _holder_path(lock: Path) -> Path:

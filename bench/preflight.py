@@ -15,10 +15,8 @@ from typing import Any
 
 from bench.config import RunSpec, resolve_hyperparams
 from bench.errors import UserError
-from bench.io import read_json
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
-
-MANIFEST = "manifest.json"
+from bench.runfolder import RunFolder
 
 __all__ = ["check_spec", "check_tensorboard", "exists_error"]
 
@@ -52,25 +50,9 @@ def check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
 
 
 def exists_error(run_dir: Path) -> UserError:
-    """The one message for a run folder that exists without --resume/--force: it says
-    what each of the two flags would do with this folder."""
-    status, m = "", None
-    if (run_dir / MANIFEST).is_file():
-        try:
-            m = read_json(run_dir / MANIFEST)
-            status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
-        except (OSError, ValueError, AttributeError):
-            m, status = None, " (unreadable manifest)"
-    force = "--force to delete it and start again from step 0"
-    if not isinstance(m, dict):
-        advice = f"pass {force} (--resume needs a readable manifest)"
-    elif m.get("status") == "complete":
-        advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
-    elif (run_dir / "checkpoints" / "model.zip").is_file():
-        advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
-    else:
-        advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
-    return UserError(f"run folder '{run_dir}' already exists{status}; {advice}")
+    """The one message for a run folder that exists without --resume/--force
+    (:meth:`bench.runfolder.RunFolder.exists_error`)."""
+    return RunFolder(run_dir).exists_error()
 
 
 def check_tensorboard() -> None:

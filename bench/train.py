@@ -38,10 +38,11 @@ from bench.config import RunSpec, model_kwargs
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir
 from bench.paths import shown_path
-from bench.preflight import MANIFEST, check_spec as _check_spec, exists_error as _exists_error  # noqa: F401
+from bench.preflight import check_spec as _check_spec, exists_error as _exists_error  # noqa: F401
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
+from bench.runfolder import MANIFEST, RunFolder
 from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
                                 _remove_created, _remove_empty_parents, rounded_budget)
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
@@ -73,12 +74,12 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
     ``False`` stops training (status ``stopped``).  Raises :class:`UserError` for
     bad input (before anything is written) and :class:`Diverged` on NaN.
     """
-    from bench.lock import discard, exclusive, lock_path_for_run
+    from bench.lock import discard, exclusive
 
     env_entry, algo_entry, hp = _check_spec(spec)
     run_dir = Path(run_dir) if run_dir is not None else run_dir_for(spec)
     created = _first_missing(run_dir.parent)  # the lock file (beside the run folder) may create parents
-    lock = lock_path_for_run(run_dir)
+    lock = RunFolder(run_dir).lock
     with exclusive(lock, str(run_dir)):  # one writer per run folder, for the whole session
         try:
             return _train_locked(spec, run_dir, env_entry, algo_entry, hp, on_eval, extra_manifest)

@@ -14,9 +14,8 @@ from typing import Any
 
 from bench.config import RunSpec
 from bench.errors import UserError
-from bench.io import read_json
-from bench.preflight import MANIFEST, exists_error as _exists_error
 from bench.registry import AlgoEntry
+from bench.runfolder import MANIFEST, ManifestError, RunFolder, changed_hyperparams, jsonish as _jsonish  # noqa: F401
 
 
 def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
@@ -34,19 +33,17 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
     complete at the requested budget and there is nothing to do.  Writes nothing
     (``--force`` removes the old folder later, once the new run has been built).
     """
-    manifest_path = run_dir / MANIFEST
-    if not (run_dir.exists() and any(run_dir.iterdir())) or spec.force:
+    folder = RunFolder(run_dir)
+    if not folder.exists() or spec.force:
         return None, False
-    if not spec.resume:
-        raise _exists_error(run_dir)
-    if not manifest_path.is_file():
+    folder.check_new(spec.resume, spec.force)
+    if not folder.has_manifest():
         raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use --force to start it again")
     try:
-        old = read_json(manifest_path)
-        if not isinstance(old, dict):
-            raise ValueError("not a JSON object")
-    except (OSError, ValueError) as exc:
-        raise UserError(f"cannot resume: {manifest_path} is unreadable ({exc}); use --force") from None
+        old = folder.read_manifest()
+    except ManifestError as exc:
+        raise UserError(f"cannot resume: {folder.manifest_path} is unreadable "
+                        f"({exc.cause or 'not a JSON object'}); use --force") from None
     return old, _check_resumable(old, spec, algo, hp, run_dir)
 
 
@@ -58,7 +55,7 @@ def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: di
             raise UserError(f"cannot resume '{run_dir}': it was run with {key}={old.get(key)!r}, "
                             f"not {getattr(spec, key)!r}")
     old_hp = old.get("hyperparams") or {}
-    changed = [k for k in sorted(set(hp) | set(old_hp)) if _jsonish(hp.get(k)) != _jsonish(old_hp.get(k))]
+    changed = changed_hyperparams(old_hp, hp)
     if changed:
         k = changed[0]
         raise UserError(f"cannot resume '{run_dir}': hyperparameter '{k}' was "
@@ -71,18 +68,11 @@ def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: di
     if done > target:
         raise UserError(f"cannot resume '{run_dir}' to {spec.timesteps} steps: it already has "
                         f"{done}; pass --timesteps >= {done}")
-    if not (run_dir / "checkpoints" / "model.zip").is_file():
+    if not RunFolder(run_dir).has_checkpoint():
         raise UserError(f"cannot resume '{run_dir}': it stopped ({old.get('status')}) at {done} steps before "
                         f"its first checkpoint (taken every {old.get('checkpoint_freq')} steps and every "
                         f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0")
     return False
-
-
-def _jsonish(v: Any) -> Any:
-    import json
-
-    return json.loads(json.dumps(v, default=str))
-
 
 
 def _first_missing(path: Path) -> Path | None:

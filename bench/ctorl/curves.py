@@ -25,10 +25,10 @@ def monitor_success(run_dir: Path, bin_steps: int = 100_000):
     """Success rate of the run's training episodes per ``bin_steps`` of env steps (tidy DataFrame)."""
     import pandas as pd
 
-    from bench.io import read_json
+    from bench.runfolder import RunFolder
 
     run_dir = Path(run_dir)
-    m = read_json(run_dir / "manifest.json")
+    m = RunFolder(run_dir).read_manifest()
     n_envs = int((m.get("hyperparams") or {}).get("n_envs") or 1)
     parts = []
     for f in sorted(run_dir.glob("*monitor.csv")):
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from bench.evaluate import find_runs
+    from bench.runfolder import find_runs
     from bench.io import atomic_path, atomic_write_csv, ensure_writable_dir
 
     ap = argparse.ArgumentParser(prog="python -m bench.ctorl.curves", description=__doc__.splitlines()[0],

@@ -103,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     import pandas as pd
 
     from bench.ctorl import default_buffer, load_for_env
-    from bench.evaluate import find_runs, parse_sweep
+    from bench.runfolder import find_runs
+    from bench.sweep import parse_sweep
     from bench.io import atomic_write_csv, atomic_write_text, ensure_writable_dir
 
     ap = argparse.ArgumentParser(prog="python -m bench.ctorl.speed", description=__doc__.splitlines()[0],

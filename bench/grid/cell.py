@@ -43,9 +43,9 @@ def run_cell(spec, test_episodes: int, train: bool = True) -> dict[str, Any]:
     if train:
         manifest = train_run(spec).manifest
     else:
-        from bench.io import read_json
+        from bench.runfolder import RunFolder
 
-        manifest = read_json(run_dir / "manifest.json")
+        manifest = RunFolder(run_dir).read_manifest()
     n = evaluate_cell(run_dir, test_episodes, spec.out) if test_episodes else 0
     return {"status": manifest.get("status"), "steps_done": int(manifest.get("steps_done") or 0),
             "wall_time_s": manifest.get("wall_time_s"), "steps_per_s": manifest.get("steps_per_s"),

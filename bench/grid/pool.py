@@ -184,7 +184,8 @@ def train_specs(specs: list, workers: int) -> list[tuple[int, str, dict | None, 
     Returns ``(seed, run_dir, manifest or None, error or None)`` per spec.
     """
     from bench.grid.state import mark_failed
-    from bench.preflight import check_spec, exists_error
+    from bench.preflight import check_spec
+    from bench.runfolder import RunFolder
     from bench.train import run_dir_for
 
     if workers < 1:
@@ -193,9 +194,7 @@ def train_specs(specs: list, workers: int) -> list[tuple[int, str, dict | None, 
                      torch_threads=1 if workers > 1 else s.torch_threads) for s in specs]
     for s in specs:
         check_spec(s)
-        rd = run_dir_for(s)
-        if rd.exists() and any(rd.iterdir()) and not (s.resume or s.force):
-            raise exists_error(rd)
+        RunFolder(run_dir_for(s)).check_new(s.resume, s.force)
     results: list[tuple[int, str, dict | None, str | None]] = []
 
     def report(spec, manifest, err) -> None:

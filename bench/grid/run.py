@@ -9,7 +9,6 @@ retried up to ``retries`` times in the same session.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass, replace
 from functools import partial
@@ -23,6 +22,7 @@ from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_stat
                               this_driver, write_grid_manifest)
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
+from bench.runfolder import changed_hyperparams, jsonish
 
 
 @dataclass
@@ -42,10 +42,6 @@ class Cell:
         return f"{self.spec.env} {self.spec.algo} seed{self.spec.seed}"
 
 
-def _jsonish(v: Any) -> Any:
-    return json.loads(json.dumps(v, default=str))
-
-
 def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status_only: bool = False) -> list[Cell]:
     """What each cell needs; raises UserError for a cell trained with other hyperparameters, and
     (unless ``status_only``: ``bench grid --status`` reports it) for a cell a live grid is training."""
@@ -61,11 +57,11 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
         state = cell_state(rd, budget, driver_alive=alive)
         old_hp = (state.manifest or {}).get("hyperparams")
         if not force and isinstance(old_hp, dict) and state.status != "left":
-            changed = sorted(k for k in set(old_hp) | set(hp) if _jsonish(old_hp.get(k)) != _jsonish(hp.get(k)))
+            changed = changed_hyperparams(old_hp, hp)
             if changed:
                 k = changed[0]
                 raise UserError(f"cell '{rd}' was trained with {k}={old_hp.get(k)!r}, the grid now gives "
-                                f"{_jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
+                                f"{jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
         if force:
             action = "train"
             spec = replace(spec, force=True)

@@ -11,55 +11,27 @@ from __future__ import annotations
 
 import os
 import socket
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from bench.errors import UserError
 from bench.io import atomic_write_json, read_json
+from bench.runfolder import TEST_EPISODES, ManifestError, RunFolder, RunState  # noqa: F401 - TEST_EPISODES: public here
 
 GRID_MANIFEST = "grid.json"
-TEST_EPISODES = "test_episodes.csv"
-
-
-@dataclass
-class CellState:
-    status: str              # done | running | interrupted | failed | left
-    steps_done: int = 0
-    timesteps: int | None = None
-    checkpoint: bool = False
-    error: str | None = None
-    manifest: dict[str, Any] | None = None
+CellState = RunState  # a cell's state is its run folder's (bench.runfolder)
 
 
 def cell_state(run_dir: Path, budget: int, driver_alive: bool = False) -> CellState:
-    run_dir = Path(run_dir)
-    path = run_dir / "manifest.json"
-    has_ckpt = (run_dir / "checkpoints" / "model.zip").is_file()
-    if not path.is_file():
-        return CellState("left" if not (run_dir.exists() and any(run_dir.iterdir())) else "failed",
-                         checkpoint=has_ckpt, error=None if not run_dir.exists() else "no manifest.json")
-    try:
-        m = read_json(path)
-        status, steps = m["status"], int(m.get("steps_done") or 0)
-    except (OSError, ValueError, TypeError, KeyError) as exc:
-        return CellState("failed", checkpoint=has_ckpt, error=f"unreadable manifest ({exc})")
-    state = CellState(status, steps, m.get("timesteps"), has_ckpt, m.get("error"), m)
-    if status == "complete":
-        state.status = "done" if steps >= budget else "interrupted"  # a larger budget: extend it
-    elif status in ("running", "interrupted"):
-        state.status = "running" if status == "running" and driver_alive else "interrupted"
-    elif status != "failed":
-        state.status = "failed"
-        state.error = state.error or f"status {status}"
-    return state
+    """The cell's state from its run folder (:meth:`bench.runfolder.RunFolder.state`)."""
+    return RunFolder(run_dir).state(budget, driver_alive)
 
 
 def evaluated_episodes(run_dir: Path) -> int:
     """Test episodes already written in the run folder (0 when none or unreadable)."""
     import pandas as pd
 
-    path = Path(run_dir) / TEST_EPISODES
+    path = RunFolder(run_dir).test_episodes
     if not path.is_file():
         return 0
     try:
@@ -70,16 +42,14 @@ def evaluated_episodes(run_dir: Path) -> int:
 
 def mark_failed(run_dir: Path, spec, error: str) -> None:
     """Record ``error`` in the cell's manifest (status failed); a minimal one if none is readable."""
-    path = Path(run_dir) / "manifest.json"
+    folder = RunFolder(run_dir)
     try:
-        m = read_json(path)
-        if not isinstance(m, dict):
-            raise ValueError("not a mapping")
-    except (OSError, ValueError):
+        m = folder.read_manifest()
+    except ManifestError:
         m = {"schema": 1, "env": spec.env, "algo": spec.algo, "seed": spec.seed, "preset": spec.preset,
              "timesteps": spec.timesteps, "steps_done": 0, "checkpoint_steps": 0}
     m.update(status="failed", error=error)
-    atomic_write_json(path, m)
+    atomic_write_json(folder.manifest_path, m)
 
 
 # ------------------------------------------------------------------- grid manifest

@@ -55,6 +55,7 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
     from bench.evaluate import TEST_SEED_BASE, load_run, read_manifest, run_episodes
     from bench.io import atomic_write_json, ensure_writable_dir
     from bench.registry import get_algo, get_env
+    from bench.runfolder import MANIFEST, RunFolder
 
     run_dir = Path(run_dir)
     if episodes <= 0:
@@ -62,13 +63,14 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
     seed = TEST_SEED_BASE if seed is None else int(seed)
     if seed < 0:
         raise UserError(f"--seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}")
-    if not (run_dir / "manifest.json").is_file():
-        raise UserError(f"--run '{run_dir}' is not a run folder (no manifest.json); pass a folder "
+    folder = RunFolder(run_dir)
+    if not folder.has_manifest():
+        raise UserError(f"--run '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "
                         f"<env>/<algo>/seed<k>/ written by bench train")
     # cheap checks first, then the GL backend (before anything imports MuJoCo), then the model
     try:
         manifest = read_manifest(run_dir)
-        if not (run_dir / "model.zip").is_file():
+        if not folder.model.is_file():
             raise ValueError("no final model.zip")
     except ValueError as exc:
         raise UserError(f"cannot record {run_dir}: {exc}; train it to the end with bench train") from None

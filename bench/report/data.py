@@ -1,7 +1,7 @@
 """Load run folders and episodes tables for the report, listing what is broken.
 
 The run-folder contract (CONTRIBUTING.md): ``<runs>/<env_id>/<algo>/seed<k>/``
-with ``manifest.json`` and ``eval.csv`` (one row per evaluation episode:
+with a manifest and ``eval.csv`` (one row per evaluation episode:
 ``timesteps, episode, return, length``).  Nothing here raises on a broken run:
 each problem becomes one row of the ``problems`` table and the run is left out
 (a run whose status is ``running`` is kept only when ``include_incomplete``).
@@ -12,14 +12,13 @@ is a :class:`bench.errors.UserError`.
 
 from __future__ import annotations
 
-import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.errors import UserError
 from bench.evaluate import COUNTED_STATUSES
 from bench.paths import resolve_recorded
+from bench.runfolder import MANIFEST, SEED_DIR, ManifestError, RunFolder, candidate_runs
 
 EVAL_COLUMNS = ("timesteps", "episode", "return", "length")
 CURVE_COLUMNS = ("env", "algo", "seed", "timesteps", "episode", "return", "length", "is_success")
@@ -28,7 +27,6 @@ PROBLEM_COLUMNS = ("run_dir", "env", "algo", "seed", "kind", "problem")
 #: kind: broken (left out), incomplete (left out), missing (no folder), used (a warning; the run is used)
 EPISODE_FIXED_COLUMNS = ("env", "algo", "seed", "run_dir", "episode", "return", "length", "distance", "is_success")
 MANIFEST_KEYS = ("env", "algo", "seed", "status")
-_SEED_DIR = re.compile(r"^seed(\d+)$")
 
 
 def _rate(manifest: dict) -> float | None:
@@ -59,58 +57,31 @@ class RunSet:
     skipped_tuning: int = 0  #: run folders under tune-*/ folders, not loaded
 
 
-def _candidate_dirs(root: Path) -> tuple[list[Path], int]:
-    """Run folders under ``root``: folders holding a manifest.json or eval.csv,
-    and folders named ``seed<k>`` (a seed folder with neither is a broken run).
-
-    Folders inside a ``tune-<study>/`` folder (``bench tune``'s trials and finals,
-    ``<env>/<algo>/tune-<study>/trial<n>/seed<k>``) are not the suite's runs: they
-    are skipped and counted, unless ``root`` itself is inside one.
-    """
-    found = set()
-    for name in ("manifest.json", "eval.csv"):
-        for p in root.rglob(name):
-            found.add(p.parent)
-    for p in root.rglob("seed*"):
-        if p.is_dir() and _SEED_DIR.match(p.name):
-            found.add(p)
-    keep, tuning = [], 0
-    for d in sorted(found):
-        parts = d.relative_to(root).parts
-        if "checkpoints" in parts:
-            continue
-        if any(part.startswith("tune-") for part in parts):
-            tuning += 1
-            continue
-        keep.append(d)
-    return keep, tuning
-
-
 def _ids_from_path(run_dir: Path, root: Path) -> tuple[str | None, str | None, int | None]:
     parts = run_dir.relative_to(root.parent).parts if run_dir == root else run_dir.relative_to(root).parts
     env = parts[-3] if len(parts) >= 3 else None
     algo = parts[-2] if len(parts) >= 2 else None
-    m = _SEED_DIR.match(parts[-1]) if parts else None
+    m = SEED_DIR.match(parts[-1]) if parts else None
     return env, algo, (int(m.group(1)) if m else None)
 
 
 def _read_manifest(run_dir: Path) -> tuple[dict | None, str | None]:
-    path = run_dir / "manifest.json"
-    if not path.is_file():
-        return None, "no manifest.json"
+    folder = RunFolder(run_dir)
+    if not folder.has_manifest():
+        return None, f"no {MANIFEST}"
     try:
-        manifest = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return None, f"unreadable manifest.json ({type(exc).__name__}: {str(exc)[:80]})"
-    if not isinstance(manifest, dict):
-        return None, "unreadable manifest.json (not a JSON object)"
+        manifest = folder.read_manifest()
+    except ManifestError as exc:
+        cause = exc.cause
+        detail = f"{type(cause).__name__}: {str(cause)[:80]}" if cause is not None else "not a JSON object"
+        return None, f"unreadable {MANIFEST} ({detail})"
     missing = [k for k in MANIFEST_KEYS if k not in manifest]
     if missing:
-        return None, f"manifest.json lacks {', '.join(missing)}"
+        return None, f"{MANIFEST} lacks {', '.join(missing)}"
     try:
         manifest["seed"] = int(manifest["seed"])
     except (TypeError, ValueError):
-        return None, f"manifest.json seed is not an integer ({manifest['seed']!r})"
+        return None, f"{MANIFEST} seed is not an integer ({manifest['seed']!r})"
     return manifest, None
 
 
@@ -178,7 +149,7 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
         raise UserError(f"runs folder {root} does not exist; pass --runs the folder that `bench train --out` wrote")
     runs, curves, problems = [], [], []
     seen: dict[tuple, Path] = {}
-    candidates, n_tuning = _candidate_dirs(root)
+    candidates, n_tuning = candidate_runs(root)
     for run_dir in candidates:
         p_env, p_algo, p_seed = _ids_from_path(run_dir, root)
         rel = run_dir.name if run_dir == root else str(run_dir.relative_to(root))
@@ -310,7 +281,7 @@ def _covers(episodes_path: Path, runs_dir: Path) -> bool:
     except (ValueError, OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
         return False
     root = Path(runs_dir)
-    if any(not Path(str(d)).is_absolute() and (resolve_recorded(d, root) / "manifest.json").is_file() for d in dirs):
+    if any(not Path(str(d)).is_absolute() and RunFolder(resolve_recorded(d, root)).has_manifest() for d in dirs):
         return True  # run_dir relative to the runs root it was evaluated from (bench.paths)
     root = root.resolve()  # older tables: absolute paths, or relative to the folder they were written from
     return any(root == Path(d).resolve() or root in Path(d).resolve().parents for d in dirs)

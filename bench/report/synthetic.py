@@ -12,11 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.runfolder import RunFolder
+
 
 def write_run(root: str | Path, env: str, algo: str, seed: int, steps, returns, *,
               episodes_per_eval: int | None = None, status: str = "complete", timesteps: int | None = None,
               lengths=None) -> Path:
-    """Write ``<root>/<env>/<algo>/seed<seed>/`` with manifest.json and eval.csv.
+    """Write ``<root>/<env>/<algo>/seed<seed>/`` with a manifest and eval.csv.
 
     ``returns``: shape (len(steps), episodes_per_eval), one row per evaluation.
     """
@@ -44,7 +46,7 @@ def write_run(root: str | Path, env: str, algo: str, seed: int, steps, returns, 
         finished="2025-01-01T01:00:00" if status == "complete" else None, wall_time_s=3600.0,
         steps_per_s=budget / 3600.0, command="synthetic",
     )
-    (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    RunFolder(run_dir).manifest_path.write_text(json.dumps(manifest, indent=2))
     return run_dir
 
 

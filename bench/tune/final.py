@@ -50,15 +50,16 @@ def final_key(study, best_file: Path, timesteps: int) -> dict[str, Any]:
 def _reusable(run_dir: Path, key: dict[str, Any]) -> bool:
     """True when ``run_dir`` was trained for this ``key`` and can be resumed: complete, or
     interrupted with a checkpoint to continue from.  Anything else is retrained from step 0."""
-    from bench.io import read_json
+    from bench.runfolder import ManifestError, RunFolder
 
+    folder = RunFolder(run_dir)
     try:
-        m = read_json(run_dir / "manifest.json")
-    except (OSError, ValueError):
+        m = folder.read_manifest()
+    except ManifestError:
         return False
-    if not isinstance(m, dict) or (m.get("tune") or {}).get("final_key") != key:
+    if (m.get("tune") or {}).get("final_key") != key:
         return False
-    return m.get("status") == "complete" or (run_dir / "checkpoints" / "model.zip").is_file()
+    return m.get("status") == "complete" or folder.has_checkpoint()
 
 
 def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int) -> str:
