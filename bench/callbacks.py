@@ -25,6 +25,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from bench.io import atomic_write_csv
+from bench.runfolder import RunFolder
 
 EVAL_COLUMNS = ["timesteps", "episode", "return", "length"]
 SUCCESS_COLUMN = "is_success"  # added to eval.csv when the env reports info["is_success"] (latched per episode)
@@ -107,7 +108,7 @@ class PeriodicEvaluation(BaseCallback):
                 row[SUCCESS_COLUMN] = successes[i]
             self.rows.append(row)
         columns = EVAL_COLUMNS + ([SUCCESS_COLUMN] if any(SUCCESS_COLUMN in r for r in self.rows) else [])
-        atomic_write_csv(self.run_dir / "eval.csv", pd.DataFrame(self.rows, columns=columns))
+        atomic_write_csv(RunFolder(self.run_dir).eval_csv, pd.DataFrame(self.rows, columns=columns))
         self._log_scalars(steps, returns, lengths, successes)
         self.eval_time += time.perf_counter() - t0
         if not np.all(np.isfinite(returns)):

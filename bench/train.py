@@ -42,7 +42,7 @@ from bench.preflight import check_spec as _check_spec, exists_error as _exists_e
 from bench.provenance import command_line, git_commit, host_info, now_iso, package_versions
 from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
-from bench.runfolder import MANIFEST, RunFolder
+from bench.runfolder import MODEL, VECNORMALIZE, RunFolder
 from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
                                 _remove_created, _remove_empty_parents, rounded_budget)
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
@@ -101,11 +101,12 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
     import pandas as pd
     import torch
 
+    folder = RunFolder(run_dir)
     old, done = _prepare_run_dir(run_dir, spec, algo_entry, hp)
     if done:
         print(f"{run_dir}: already complete at {old['steps_done']} steps "
               f"(budget {spec.timesteps} in whole rollouts); nothing to do")
-        evals = pd.read_csv(run_dir / "eval.csv") if (run_dir / "eval.csv").is_file() else pd.DataFrame()
+        evals = pd.read_csv(folder.eval_csv) if folder.eval_csv.is_file() else pd.DataFrame()
         return TrainResult(run_dir, old, evals)
     _warn_before_learning(algo_entry, hp, spec.timesteps)
     torch.set_num_threads(spec.torch_threads)
@@ -115,7 +116,7 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
     checkpoint_freq = (eval_freq or DEFAULT_CHECKPOINT_FREQ) if spec.checkpoint_freq is None else spec.checkpoint_freq
     resume = old is not None
     start_steps = int(old["checkpoint_steps"]) if resume else 0
-    ckpt = run_dir / "checkpoints"
+    ckpt = folder.checkpoints
 
     if spec.force and run_dir.exists():
         shutil.rmtree(run_dir)
@@ -137,7 +138,7 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
                                checkpoint_freq, extra_manifest)
     session = {"started": now_iso(), "from_steps": start_steps, "to_steps": spec.timesteps}
     manifest["session"] = session  # the open session; a hard kill leaves it here for the next resume
-    atomic_write_json(run_dir / MANIFEST, manifest)
+    atomic_write_json(folder.manifest_path, manifest)
     wall0, wall_base = time.perf_counter(), float(manifest["wall_time_s"])
 
     def write_manifest(status: str, steps: int, **extra: Any) -> None:
@@ -147,9 +148,9 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
         n = steps - start_steps
         manifest["steps_per_s"] = round(n / elapsed, 2) if elapsed > 0 and n > 0 else None
         if status == "running":
-            atomic_write_json(run_dir / MANIFEST, manifest)
+            atomic_write_json(folder.manifest_path, manifest)
         else:
-            _write_final_manifest(run_dir / MANIFEST, manifest)
+            _write_final_manifest(folder.manifest_path, manifest)
 
     def end_session(status: str, steps: int, **extra: Any) -> None:
         session.update(finished=now_iso(), status=status, steps=int(model.num_timesteps) - start_steps)
@@ -159,10 +160,10 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
 
     def checkpoint() -> None:
         steps = int(model.num_timesteps)
-        with atomic_path(ckpt / "model.zip", suffix=".zip") as tmp:
+        with atomic_path(folder.checkpoint_model, suffix=".zip") as tmp:
             model.save(str(tmp))
         if model.get_vec_normalize_env() is not None:
-            with atomic_path(ckpt / "vecnormalize.pkl") as tmp:
+            with atomic_path(ckpt / VECNORMALIZE) as tmp:
                 model.get_vec_normalize_env().save(str(tmp))
         if algo_entry.kind == "off_policy":
             save_replay_buffer(model.replay_buffer, ckpt / REPLAY_BUFFER)
@@ -171,8 +172,8 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
     rows: list[dict] = []
     hook = OnEvalHook(on_eval) if on_eval is not None else None
     try:  # from the manifest's first write on, an interrupt (Ctrl-C, SIGTERM) is recorded in it
-        if resume and (run_dir / "eval.csv").is_file():
-            prev = pd.read_csv(run_dir / "eval.csv")
+        if resume and folder.eval_csv.is_file():
+            prev = pd.read_csv(folder.eval_csv)
             rows = prev[prev["timesteps"] <= start_steps].to_dict("records")
         evaluation = PeriodicEvaluation(eval_env, run_dir, eval_freq, eval_episodes, spec.seed + EVAL_SEED_OFFSET,
                                         rows, callback_after_eval=hook)
@@ -202,7 +203,7 @@ def _train_locked(spec: RunSpec, run_dir: Path, env_entry: EnvEntry, algo_entry:
 
     try:  # the final checkpoint and model (a full disk here must not leave the manifest `running`)
         checkpoint()
-        for name in ("model.zip", "vecnormalize.pkl"):
+        for name in (MODEL, VECNORMALIZE):
             if (ckpt / name).is_file():
                 with atomic_path(run_dir / name) as tmp:
                     shutil.copyfile(ckpt / name, tmp)
@@ -315,19 +316,19 @@ def _warn_before_learning(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -
 def _build(spec: RunSpec, env_entry: EnvEntry, algo_entry: AlgoEntry, hp: dict[str, Any], run_dir: Path,
            resume: bool, start_steps: int):
     """Training env, evaluation env and model (loaded from the checkpoint on resume)."""
-    ckpt = run_dir / "checkpoints"
+    ckpt = RunFolder(run_dir).checkpoints
     cls = algo_entry.load_class()
     train_env = make_train_env(env_entry, algo_entry, hp, run_dir, resume)
-    with _checkpoint_file(run_dir, ckpt / "vecnormalize.pkl", active=resume):
-        train_env = wrap_normalize(train_env, hp, ckpt / "vecnormalize.pkl" if resume else None, training=True)
+    with _checkpoint_file(run_dir, ckpt / VECNORMALIZE, active=resume):
+        train_env = wrap_normalize(train_env, hp, ckpt / VECNORMALIZE if resume else None, training=True)
     eval_env = wrap_normalize(make_eval_env(env_entry, algo_entry, hp), hp, None, training=False)
     action_dim = int(np.prod(train_env.action_space.shape)) if train_env.action_space.shape else None
     kwargs = model_kwargs(spec.algo, hp, action_dim)
     if spec.tensorboard:
         kwargs["tensorboard_log"] = _tensorboard_dir(run_dir)
     if resume:
-        with _checkpoint_file(run_dir, ckpt / "model.zip"):
-            model = cls.load(str(ckpt / "model.zip"), env=train_env, device="cpu",
+        with _checkpoint_file(run_dir, ckpt / MODEL):
+            model = cls.load(str(ckpt / MODEL), env=train_env, device="cpu",
                              tensorboard_log=kwargs.get("tensorboard_log"))
         model.set_random_seed(spec.seed + start_steps)
         if algo_entry.kind == "off_policy" and (ckpt / REPLAY_BUFFER).is_file():
