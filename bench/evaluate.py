@@ -45,6 +45,7 @@ from bench.errors import CommandFailed, UserError, disk_error_line
 from bench.io import ensure_writable_dir
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
+from bench.rollout import rollout
 from bench.runfolder import MANIFEST, RunFolder, find_runs  # noqa: F401 - find_runs: public here too
 from bench.sweep import MAX_SWEEP_VALUES, check_sweep, parse_sweep  # noqa: F401 - public here too
 from bench.tables import TEST_SEED_BASE, budget_table, staged, write_tables
@@ -133,7 +134,8 @@ def _position(info: dict, key: str | None) -> float:
 
 def run_episodes(run: LoadedRun, episodes: int, options: dict[str, Any] | None = None,
                  seed_base: int = TEST_SEED_BASE, env=None) -> list[dict[str, Any]]:
-    """Roll out ``episodes`` deterministic test episodes; one dict per episode.
+    """Roll out ``episodes`` deterministic test episodes (:func:`bench.rollout.rollout`, episode i
+    reset with ``seed_base + i``); one dict per episode.
 
     ``distance``: ``info[distance_key]`` of the last step minus that of ``reset`` (absent
     when the env entry names no distance key, NaN when the env does not report it).
@@ -148,24 +150,13 @@ def run_episodes(run: LoadedRun, episodes: int, options: dict[str, Any] | None =
     rows = []
     try:
         for i in range(episodes):
-            obs, info = env.reset(seed=seed_base + i, options=dict(options) if options else None)
-            first_info = info
-            start = _position(info, entry.distance_key)
-            ret, length, done = 0.0, 0, False
-            state, first = None, np.ones(1, dtype=bool)  # a recurrent policy's (LSTM) state, reset here
-            while not done:
-                action, state = run.model.predict(run.normalize(obs), state=state, episode_start=first,
-                                                  deterministic=True)
-                first = np.zeros(1, dtype=bool)
-                obs, reward, terminated, truncated, info = env.step(action)
-                ret += float(reward)
-                length += 1
-                done = terminated or truncated
-            row: dict[str, Any] = {"episode": i, "return": ret, "length": length}
+            ep = rollout(run.model, env, seed_base + i, options, normalize=run.normalize)
+            first_info, info = ep.reset_info, ep.info
+            row: dict[str, Any] = {"episode": i, "return": ep.ret, "length": ep.length}
             if entry.distance_key is not None:
-                row["distance"] = _position(info, entry.distance_key) - start
-            if "is_success" in info:
-                row["is_success"] = bool(info["is_success"])
+                row["distance"] = _position(info, entry.distance_key) - _position(first_info, entry.distance_key)
+            if ep.is_success is not None:
+                row["is_success"] = ep.is_success
             for name in entry.task_params:
                 if name in info:
                     row[name] = float(info[name])

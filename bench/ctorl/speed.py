@@ -49,6 +49,7 @@ def policy_speeds(run_dir: Path, heights: list[float], episodes: int, seed_base:
     """Test episodes of one run: time and distance to the first success at each height."""
     from bench.evaluate import load_run
     from bench.registry import get_algo, get_env
+    from bench.rollout import rollout
 
     run = load_run(Path(run_dir))
     m = run.manifest
@@ -59,16 +60,18 @@ def policy_speeds(run_dir: Path, heights: list[float], episodes: int, seed_base:
     try:
         for h in heights:
             for i in range(episodes):
-                obs, info = env.reset(seed=seed_base + i, options={"height": float(h)})
-                x0 = float(info[entry.distance_key])
-                t, done, when, dist = 0, False, None, None
-                while not done:
-                    action, _ = run.model.predict(run.normalize(obs), deterministic=True)
-                    obs, _r, terminated, truncated, info = env.step(action)
-                    t += 1
-                    if when is None and info.get("is_success"):
-                        when, dist = t * dt, float(info[entry.distance_key]) - x0
-                    done = terminated or truncated
+                first: list[tuple[int, dict]] = []  # the first step that reports success, and its info
+
+                def on_step(t: int, info: dict) -> None:
+                    if not first and info.get("is_success"):
+                        first.append((t, info))
+
+                ep = rollout(run.model, env, seed_base + i, {"height": float(h)}, normalize=run.normalize,
+                             on_step=on_step)
+                info, when, dist = ep.info, None, None
+                if first:
+                    t, hit = first[0]
+                    when, dist = t * dt, float(hit[entry.distance_key]) - float(ep.reset_info[entry.distance_key])
                 rows.append({"env": m["env"], "algo": m["algo"], "seed": m["seed"], "run_dir": shown_path(run_dir),
                              "height": float(h), "x": float(info["x"]), "episode": i,
                              "is_success": when is not None, "time_to_success_s": when if when else np.nan,
