@@ -19,6 +19,8 @@ same settings resumes after the last finished stage.
 
 
 def add_parser(subparsers) -> None:
+    from bench.commands.flags import add_flag
+
     p = subparsers.add_parser("cto", help="curricular trajectory optimisation (CMA-ES) and its trajectory buffer",
                               description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", required=True, help="hurdle | jump_up (jumpup accepted)")
@@ -39,14 +41,14 @@ def add_parser(subparsers) -> None:
     p.add_argument("--env-version", default="v0", choices=("v0", "v1"),
                    help="env version: v0 (seed 000's, the committed buffers) or v1 (5 ms physics); default v0")
     p.add_argument("--out", type=Path, default=None, help="run folder (default $BENCH_HOME/cto/<task>, or runs/cto/<task>)")
-    p.add_argument("--reports", type=Path, default=None,
-                   help="also write the table/curves/strip to this folder (e.g. reports/cto)")
+    add_flag(p, "--report-dir", type=Path, default=None, metavar="DIR",
+             help="also write the table/curves/strip to this folder (e.g. reports/cto)")
     p.add_argument("--no-vanilla", action="store_true", help="skip the vanilla baseline")
     p.add_argument("--report-only", action="store_true", help="only rebuild table, curves (and --strip) from <out>")
     p.add_argument("--strip", action="store_true",
                    help="render a picture strip of the hardest solved stage (needs MUJOCO_GL=egl or osmesa)")
     p.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="RUN_DIR",
-                   help="write <reports>/seeds.{csv,md} (default $BENCH_HOME/cto or runs/cto; hardest-height results per seed) from finished run "
+                   help="write <report-dir>/seeds.{csv,md} (default $BENCH_HOME/cto or runs/cto; hardest-height results per seed) from finished run "
                         "folders (any task), then exit")
     p.add_argument("--replay", type=Path, default=None, metavar="BUFFER",
                    help="validate a buffer (folder or buffer.npz) of --task, replay every stage through "
@@ -72,7 +74,7 @@ def add_parser(subparsers) -> None:
                     help="start stage k from this buffer's stage-k keyframes with --sigma-warm (e.g. the v0 buffer)")
     v2.add_argument("--robustness", type=Path, default=None, metavar="BUFFER",
                     help="perturbation table of a buffer (schema 1 or 2): per stage the success rate of its "
-                         "stored actions from --trials perturbed starts; writes <reports>/<task>_robustness.{csv,md,json}")
+                         "stored actions from --trials perturbed starts; writes <report-dir>/<task>_robustness.{csv,md,json}")
     v2.add_argument("--trials", type=int, default=50, help="perturbed starts per stage for --robustness (default 50)")
     p.set_defaults(func=run)
 
@@ -108,11 +110,11 @@ def run(args) -> int:
 
         if args.trials < 1:
             raise UserError(f"--trials must be >= 1, got {args.trials}")
-        print(write_robustness(args.robustness, cfg, args.trials, args.reports).read_text())
+        print(write_robustness(args.robustness, cfg, args.trials, args.report_dir).read_text())
         return 0
     out = args.out or output_root() / "cto" / cfg.task
-    if args.reports is not None:
-        ensure_writable_dir(args.reports, "--reports")
+    if args.report_dir is not None:
+        ensure_writable_dir(args.report_dir, "--report-dir")
     if args.measure and args.out:
         ensure_writable_dir(args.out)
     if args.summarize:
@@ -122,7 +124,7 @@ def run(args) -> int:
         for d in args.summarize:
             if not (d / "vanilla" / "manifest.json").exists():
                 raise UserError(f"{d} has no finished curricular and vanilla runs; pass folders written by `bench cto`")
-        print(write_seeds_summary(args.summarize, args.reports or output_root() / "cto").read_text())
+        print(write_seeds_summary(args.summarize, args.report_dir or output_root() / "cto").read_text())
         return 0
     if args.replay:
         return _replay(args.replay, cfg.task)
@@ -139,17 +141,17 @@ def run(args) -> int:
         from bench.cto.run import run_task
 
         run_task(cfg, out, vanilla=not args.no_vanilla, log=(lambda _msg: None) if args.quiet else print)
-    if args.report_only or args.reports:
+    if args.report_only or args.report_dir:
         from bench.cto.report import write_comparison
         from bench.errors import UserError
 
         if not (out / "vanilla" / "manifest.json").exists() or not (out / "curricular" / "manifest.json").exists():
             raise UserError(f"{out} has no finished curricular and vanilla runs; run `bench cto --task {cfg.task}` first")
-        write_comparison(out, args.reports, task=cfg.task)
+        write_comparison(out, args.report_dir, task=cfg.task)
     if args.strip:
         from bench.cto.report import write_strip
 
-        print(f"strip: {write_strip(out, args.reports, task=cfg.task)}")
+        print(f"strip: {write_strip(out, args.report_dir, task=cfg.task)}")
     return 0
 
 

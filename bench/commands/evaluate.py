@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.commands.flags import add_flag
     from bench.config import default_results
     from bench.io import output_root
 
@@ -20,8 +21,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--runs", type=Path, default=None,
                    help=f"folder of run folders (default: where bench train writes, {default_results()})")
     p.add_argument("--episodes", type=int, default=10, help="test episodes per model (default 10)")
-    p.add_argument("--out", type=Path, default=None,
-                   help=f"output folder (default: {output_root() / 'reports'}, where bench report looks)")
+    add_flag(p, "--report-dir", type=Path, default=None, metavar="DIR",
+             help=f"tables folder (default: {output_root() / 'reports'}, where bench report looks)")
     p.add_argument("--sweep", default=None, metavar="PARAM=START:STOP:STEP",
                    help="evaluate at each value of a task parameter passed through reset(options=...), "
                         "e.g. height=0:0.4:0.05 (STOP included): --episodes per value; the parameter and "
@@ -45,7 +46,7 @@ def run(args) -> int:
     from bench.tables import STD_COL, aggregate_table, budget_caption
 
     runs = args.runs if args.runs is not None else default_results()
-    out = args.out if args.out is not None else default_reports()
+    out = args.report_dir if args.report_dir is not None else default_reports()
     result = evaluate_runs(runs, args.episodes, out, sweep=args.sweep, progress=not args.quiet,
                            workers=args.workers)
     if len(result.episodes):

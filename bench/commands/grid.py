@@ -18,6 +18,7 @@ ONE_OFF = ("envs", "algos", "seeds", "timesteps")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.commands.flags import add_flag
     from bench.track import add_arguments as add_tracking_arguments
 
     p = sub.add_parser(
@@ -43,11 +44,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--address", default=None,
                    help="--engine ray: the cluster, auto (default) or ray://HOST:10001 or HOST:6379")
     p.add_argument("--out", type=Path, default=None, help="run folders (default runs/grid/<grid>)")
-    p.add_argument("--report", type=Path, default=None, help="tables (default <out>/tables)")
+    add_flag(p, "--report-dir", type=Path, default=None, metavar="DIR", help="tables (default <out>/tables)")
     p.add_argument("--retries", type=int, default=1, help="retries of a failed cell in one session (default 1)")
     p.add_argument("--status", action="store_true", help="print done / running / failed / left cells and exit")
     p.add_argument("--tables", action="store_true",
-                   help="write the tables (to --report) of the cells complete so far and exit; trains "
+                   help="write the tables (to --report-dir) of the cells complete so far and exit; trains "
                         "nothing, safe while the grid runs")
     p.add_argument("--resume", action="store_true",
                    help="accepted for compatibility: the grid always resumes (complete cells are skipped)")
@@ -180,7 +181,7 @@ def run(args) -> int:
     if args.status:
         print("\n".join(status_lines(grid, out)))
         return 0
-    report = args.report if args.report is not None else out / "tables"
+    report = args.report_dir if args.report_dir is not None else out / "tables"
     if args.tables:
         from bench.grid.run import interim_tables
 

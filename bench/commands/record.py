@@ -22,17 +22,19 @@ through pygame's offscreen driver (SDL_VIDEODRIVER=dummy); encoding by imageio-f
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.commands.flags import add_flag
+
     p = sub.add_parser("record", help="videos (MP4 + GIF) of test episodes or CTO reference trajectories",
                        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, metavar="DIR", help="a run folder <env>/<algo>/seed<k>/")
     src.add_argument("--buffer", type=Path, metavar="DIR", help="a CTO buffer folder (buffer.npz + buffer.json)")
     p.add_argument("--episodes", type=int, default=1, metavar="K", help="--run: test episodes to record (default 1)")
-    p.add_argument("--seed", type=int, default=None, metavar="S",
-                   help="--run: reset seed of the first episode, episode i uses S+i (default 1000000, "
-                        "bench evaluate's test episode 0)")
-    p.add_argument("--set", action="append", default=[], metavar="PARAM=V", dest="sets",
-                   help="--run: fix a task parameter for every episode, e.g. --set height=0.4 (Laikago)")
+    add_flag(p, "--reset-seed", type=int, default=None, metavar="S",
+             help="--run: reset seed of the first episode, episode i uses S+i (default 1000000, "
+                  "bench evaluate's test episode 0)")
+    add_flag(p, "--task-param", action="append", default=[], metavar="PARAM=V",
+             help="--run: fix a task parameter for every episode, e.g. --task-param height=0.4 (Laikago)")
     which = p.add_mutually_exclusive_group()
     which.add_argument("--stage", type=int, default=None, metavar="K", help="--buffer: only stage K")
     which.add_argument("--all", action="store_true", help="--buffer: one 3x3 grid of all stages")
@@ -67,14 +69,16 @@ def run(args) -> int:
     t0 = time.perf_counter()
     if args.run is not None:
         if args.stage is not None or args.all:
-            raise UserError("--stage and --all go with --buffer; with --run use --episodes and --seed")
+            raise UserError("--stage and --all go with --buffer; with --run use --episodes and --reset-seed")
         from bench.record import record_run
 
-        clips = record_run(args.run, episodes=args.episodes, seed=args.seed, out=args.out, sets=args.sets,
+        clips = record_run(args.run, episodes=args.episodes, seed=args.reset_seed, out=args.out,
+                           sets=args.task_param,
                            size=size, gif=not args.no_gif)
     else:
-        if args.sets or args.seed is not None or args.episodes != 1:
-            raise UserError("--episodes, --seed and --set go with --run; a buffer replays its stored trajectories")
+        if args.task_param or args.reset_seed is not None or args.episodes != 1:
+            raise UserError("--episodes, --reset-seed and --task-param go with --run; a buffer replays its stored "
+                            "trajectories")
         from bench.cto.buffer import load_buffer
         from bench.record import record_buffer
 

@@ -27,29 +27,30 @@ tables/*.csv (tidy) and tables/*.md.
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("report", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
+    from bench.commands.flags import add_flag
     from bench.config import default_results
     from bench.io import output_root
 
     p.add_argument("--runs", default=None, metavar="DIR",
                    help="folder of run folders <env>/<algo>/seed<k>/ written by `bench train` "
                         f"(default: {default_results()}, where bench train writes)")
-    p.add_argument("--out", default=None, metavar="DIR",
-                   help=f"output folder (default: {output_root() / 'reports'})")
-    p.add_argument("--episodes", default=None, metavar="FILE",
-                   help="episodes.csv from `bench evaluate`: per-run scores become the mean test-episode return, "
-                        "and success rates by task parameter are drawn. Default: <runs>/episodes.csv, else "
-                        "<runs>/../reports/episodes.csv, else bench evaluate's default output "
-                        f"{output_root() / 'reports' / 'episodes.csv'} when it holds episodes of runs under "
-                        "--runs, else none (scores = mean return of each run's last evaluation). The console "
-                        "says which scores were used")
-    p.add_argument("--no-episodes", action="store_true",
-                   help="ignore any episodes table; score runs by their last evaluation")
+    add_flag(p, "--report-dir", default=None, metavar="DIR",
+             help=f"output folder (default: {output_root() / 'reports'})")
+    add_flag(p, "--episodes-table", default=None, metavar="FILE",
+             help="episodes.csv from `bench evaluate`: per-run scores become the mean test-episode return, "
+                  "and success rates by task parameter are drawn. Default: <runs>/episodes.csv, else "
+                  "<runs>/../reports/episodes.csv, else bench evaluate's default output "
+                  f"{output_root() / 'reports' / 'episodes.csv'} when it holds episodes of runs under "
+                  "--runs, else none (scores = mean return of each run's last evaluation). The console "
+                  "says which scores were used")
+    add_flag(p, "--no-episodes-table", action="store_true",
+             help="ignore any episodes table; score runs by their last evaluation")
     p.add_argument("--reps", type=int, default=50000, metavar="R",
                    help="bootstrap repetitions for the aggregate metrics (default: 50000)")
     p.add_argument("--fast-reps", type=int, default=2000, metavar="R",
                    help="bootstrap repetitions for probability of improvement, performance profiles and "
                         "learning-curve bands, capped at --reps (default: 2000, as rliable's README)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default: 0)")
+    add_flag(p, "--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (default: 0)")
     p.add_argument("--references", default=None, metavar="YAML",
                    help="reference scores for normalisation (default: bench/data/reference_scores.yaml)")
     p.add_argument("--curve-stat", choices=("iqm", "mean"), default="iqm",
@@ -76,9 +77,9 @@ def run(args) -> int:
     if getattr(args, "synthetic", False):
         from bench.report.perf import main as perf_main
 
-        # synthetic data goes to a temporary folder unless --out is given explicitly
+        # synthetic data goes to a temporary folder unless --report-dir is given explicitly
         return perf_main(["--reps", str(args.reps), "--fast-reps", str(args.fast_reps)]
-                         + (["--out", args.out] if args.out else []))
+                         + (["--out", args.report_dir] if args.report_dir else []))
 
     from bench.report.build import compute_report
     from bench.report.render import write_report
@@ -86,17 +87,17 @@ def run(args) -> int:
     from bench.config import default_results
     from bench.io import output_root
 
-    episodes = False if args.no_episodes else args.episodes
+    episodes = False if args.no_episodes_table else args.episodes_table
     runs = Path(args.runs) if args.runs is not None else default_results()
     if episodes is not False:
         recover_episode_tables(runs, episodes)
-    out = Path(args.out) if args.out else output_root() / "reports"
+    out = Path(args.report_dir) if args.report_dir else output_root() / "reports"
     _check_not_held(out)  # another writer of --out: stop now, not after computing the report
     from bench.progress import Progress
 
     with Progress(total=len(REPORT_STAGES), unit="stages", quiet=args.quiet) as progress:
         rep = compute_report(runs, episodes=episodes, references=args.references, reps=args.reps,
-                             fast_reps=args.fast_reps, seed=args.seed, curve_stat=args.curve_stat,
+                             fast_reps=args.fast_reps, seed=args.bootstrap_seed, curve_stat=args.curve_stat,
                              include_incomplete=args.include_incomplete,
                              on_stage=lambda name, secs: progress.finish(f"report: {name} in {secs:.1f} s"))
     rep.settings["videos"] = args.videos
@@ -112,7 +113,7 @@ def run(args) -> int:
 
 def recover_episode_tables(runs, episodes) -> None:
     """Finish an interrupted ``bench evaluate`` swap in the folder(s) the episodes table may come
-    from (``--episodes``' folder, or each default candidate's) before the report reads it, under
+    from (``--episodes-table``' folder, or each default candidate's) before the report reads it, under
     that folder's lock: a half-swapped set would pair new episodes with old tables."""
     from pathlib import Path
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.commands.flags import add_flag
     from bench.config import available_presets
     from bench.track import add_arguments as add_tracking_arguments
 
@@ -41,7 +42,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="SB3 writes TensorBoard event files into <run>/tensorboard (needs `pip install tensorboard`)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run or extend it to --timesteps")
     p.add_argument("--force", action="store_true", help="delete an existing run folder and start again")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_flag(p, "--quiet", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=1, help="torch threads for a single run (default 1)")
     add_tracking_arguments(p)
     p.set_defaults(func=run)
@@ -64,7 +65,7 @@ def run(args) -> int:
                    out=args.out or default_results(), eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                    checkpoint_freq=args.checkpoint_freq, checkpoint_minutes=args.checkpoint_minutes,
                    tensorboard=args.tensorboard, resume=args.resume, force=args.force,
-                   progress=not args.no_progress, torch_threads=args.threads,
+                   progress=not args.quiet, torch_threads=args.threads,
                    track=args.track, tracking_uri=args.tracking_uri)
     if args.seeds is None:
         result = train(spec)
