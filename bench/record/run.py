@@ -20,17 +20,17 @@ def parse_sets(items: list[str] | None, entry) -> dict[str, float]:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not entry.task_params:
-            raise UserError(f"--set {item}: {entry.id} has no task parameters; drop --set")
+            raise UserError(f"--task-param {item}: {entry.id} has no task parameters; drop --task-param")
         if not sep or name not in entry.task_params:
-            raise UserError(f"--set {item}: not a task parameter of {entry.id}; use one of "
+            raise UserError(f"--task-param {item}: not a task parameter of {entry.id}; use one of "
                             f"{', '.join(f'{k}=V' for k in entry.task_params)}")
         lo, hi = entry.task_params[name]
         try:
             v = float(value)
         except ValueError:
-            raise UserError(f"--set {item}: '{value}' is not a number; e.g. --set {name}={hi}") from None
+            raise UserError(f"--task-param {item}: '{value}' is not a number; e.g. --task-param {name}={hi}") from None
         if not (lo <= v <= hi):
-            raise UserError(f"--set {item}: {name} must be in [{lo}, {hi}]")
+            raise UserError(f"--task-param {item}: {name} must be in [{lo}, {hi}]")
         out[name] = v
     return out
 
@@ -61,7 +61,7 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
         raise UserError(f"--episodes must be positive, got {episodes}")
     seed = TEST_SEED_BASE if seed is None else int(seed)
     if seed < 0:
-        raise UserError(f"--seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}")
+        raise UserError(f"--reset-seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}")
     if not (run_dir / "manifest.json").is_file():
         raise UserError(f"--run '{run_dir}' is not a run folder (no manifest.json); pass a folder "
                         f"<env>/<algo>/seed<k>/ written by bench train")

@@ -51,7 +51,8 @@ class Report:
                     + (f"; {rest} runs absent from it scored by their last periodic evaluation" if rest else ""))
         looked = ", ".join(name(p) for p in self.settings.get("episodes_looked", []))
         return ("scores: last periodic evaluation of each run (eval.csv), no episodes table"
-                + (f" (looked for {looked})" if looked else "") + "; run `bench evaluate` or pass --episodes FILE")
+                + (f" (looked for {looked})" if looked else "")
+                + "; run `bench evaluate` or pass --episodes-table FILE")
 
 
 # ---------------------------------------------------------------------------------------------- compute
