@@ -14,7 +14,7 @@ REPORT=${REPORT:-reports/cto-rl/ablation}
 run() {  # name, then --set arguments
   name=$1; shift
   python -m bench grid --grid seed000 --envs "$ENVS" --algos cto-rl --seeds "$SEEDS" --timesteps "$T" \
-    --eval-freq 50000 --workers 2 --out "$ROOT/$name" --report "$REPORT/$name" "$@"
+    --eval-freq 50000 --workers 2 --out "$ROOT/$name" --report-dir "$REPORT/$name" "$@"
 }
 run w0.00 --set w_imi=0.0
 run w0.25 --set w_imi=0.25

@@ -23,7 +23,7 @@ run() {  # name, algo, then --set arguments
   name=$1; algo=$2; shift 2
   echo "=== $(date -u +%FT%TZ) start $name"
   python -m bench grid --grid seed000 --envs "$ENVS" --algos "$algo" --seeds "$SEEDS" --timesteps "$T" \
-    --eval-freq "$EVAL_FREQ" --workers 1 --out "$ROOT/$name" --report "$REPORT/$name" "$@"
+    --eval-freq "$EVAL_FREQ" --workers 1 --out "$ROOT/$name" --report-dir "$REPORT/$name" "$@"
   echo "=== $(date -u +%FT%TZ) end $name rc=$?"
 }
 (

@@ -7,7 +7,7 @@ OUT=${OUT:-reports/cto-rl}
 EPISODES=${EPISODES:-60}
 WORKERS=${WORKERS:-2}
 python -m bench evaluate --runs "$RUNS" --sweep height=0:0.4:0.05 --episodes "$EPISODES" --workers "$WORKERS" \
-  --out "$OUT/evaluate" --quiet
-python -m bench report --runs "$RUNS" --episodes "$OUT/evaluate/episodes.csv" --out "$OUT/report"
+  --report-dir "$OUT/evaluate" --quiet
+python -m bench report --runs "$RUNS" --episodes-table "$OUT/evaluate/episodes.csv" --report-dir "$OUT/report"
 python -m bench.ctorl.speed --runs "$RUNS" --heights 0:0.4:0.05 --episodes 20 --out "$OUT/speed"
 python -m bench.ctorl.curves --runs "$RUNS" --out "$OUT/curves"

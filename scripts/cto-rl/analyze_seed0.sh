@@ -12,14 +12,14 @@ SCRIPTS=$(dirname "$0")
 export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
 set -x
 python -m bench evaluate --runs "$RES/campaign" --sweep height=0:0.4:0.05 --episodes "$EPISODES" --workers 2 \
-  --out "$REP/seed0/evaluate" --quiet
+  --report-dir "$REP/seed0/evaluate" --quiet
 python -m bench evaluate --runs "$RES/ablation" --sweep height=0:0.4:0.05 --episodes "$EPISODES" --workers 2 \
-  --out "$REP/ablation/evaluate" --quiet
+  --report-dir "$REP/ablation/evaluate" --quiet
 # two single-process jobs side by side
 python -m bench.ctorl.speed --runs "$RES/campaign" --heights 0:0.4:0.05 --episodes 20 --out "$REP/seed0/speed" &
 python "$SCRIPTS/track.py" --runs "$RES" --heights 0,0.1,0.2,0.3 --episodes 10 --out "$REP/ablation/track" &
 wait
-python -m bench report --runs "$RES/campaign" --episodes "$REP/seed0/evaluate/episodes.csv" --out "$REP/seed0/report"
+python -m bench report --runs "$RES/campaign" --episodes-table "$REP/seed0/evaluate/episodes.csv" --report-dir "$REP/seed0/report"
 python -m bench.ctorl.curves --runs "$RES/campaign" --out "$REP/seed0/curves"
 for v in "$RES"/ablation/*/; do  # one per variant (curves groups by algorithm; every variant is cto-rl)
   python -m bench.ctorl.curves --runs "$v" --out "$REP/ablation/curves/$(basename "$v")"

@@ -13,6 +13,6 @@ OUT="$REP/seeds012"
 export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
 set -ex
 python -m bench evaluate --runs "$RES/campaign" --sweep height=0:0.4:0.05 --episodes "$EPISODES" --workers 2 \
-  --out "$OUT/evaluate" --quiet
-python -m bench report --runs "$RES/campaign" --episodes "$OUT/evaluate/episodes.csv" --out "$OUT/report"
+  --report-dir "$OUT/evaluate" --quiet
+python -m bench report --runs "$RES/campaign" --episodes-table "$OUT/evaluate/episodes.csv" --report-dir "$OUT/report"
 python -m bench.ctorl.curves --runs "$RES/campaign" --out "$OUT/curves"

@@ -14,5 +14,5 @@ REPORT=${REPORT:-reports/cto-rl/campaign}
 EVAL_FREQ=${EVAL_FREQ:-100000}
 for SEEDS in 0 1 0-2; do
   python -m bench grid --grid seed000 --seeds "$SEEDS" --timesteps "$T" --eval-freq "$EVAL_FREQ" \
-    --workers 2 --out "$OUT" --report "$REPORT"
+    --workers 2 --out "$OUT" --report-dir "$REPORT"
 done

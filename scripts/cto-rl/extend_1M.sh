@@ -19,16 +19,16 @@ for v in "$V1" "$V2"; do [ -d "$R/$v.1M" ] || cp -a "$R/$v" "$R/$v.1M"; done
 cd "$CAMPAIGN" || exit 1
 # shellcheck disable=SC2086
 python -m bench grid --grid seed000 --envs LaikagoJumpUp-v0 --algos cto-rl --seeds 0 --timesteps 1000000 \
-  --eval-freq 50000 --workers 1 --out "$R/$V1.1M" --report "$O/$V1.1M" $S1 > "$R/../ablation.$V1.1M.log" 2>&1 &
+  --eval-freq 50000 --workers 1 --out "$R/$V1.1M" --report-dir "$O/$V1.1M" $S1 > "$R/../ablation.$V1.1M.log" 2>&1 &
 # shellcheck disable=SC2086
 python -m bench grid --grid seed000 --envs LaikagoJumpUp-v0 --algos cto-rl --seeds 0 --timesteps 1000000 \
-  --eval-freq 50000 --workers 1 --out "$R/$V2.1M" --report "$O/$V2.1M" $S2 > "$R/../ablation.$V2.1M.log" 2>&1 &
+  --eval-freq 50000 --workers 1 --out "$R/$V2.1M" --report-dir "$O/$V2.1M" $S2 > "$R/../ablation.$V2.1M.log" 2>&1 &
 wait
 cd "$EVAL" || exit 1
 export PYTHONPATH="$EVAL"
 for v in "$V1" "$V2"; do
   python -m bench evaluate --runs "$R/$v.1M" --sweep height=0:0.4:0.05 --episodes 40 --workers 1 \
-    --out "$O/evaluate_1M/$v" --quiet &
+    --report-dir "$O/evaluate_1M/$v" --quiet &
 done
 wait
 for v in "$V1" "$V2"; do
