@@ -19,7 +19,7 @@ performance profiles; probability of improvement for each pair of algorithms;
 test-episode statistics and success rate by task parameter (Wilson intervals)
 when an episodes table is available.
 
-Files under --out: report.md, report.html, figures/*.png and *.svg,
+Files under --report-dir: report.md, report.html, figures/*.png and *.svg,
 tables/*.csv (tidy) and tables/*.md.
 """
 
