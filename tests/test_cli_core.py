@@ -48,7 +48,7 @@ def test_unwritable_out_and_existing_run(tmp_path):
                        "--out", str(tmp_path / "file" / "r"))
     assert rc == 2 and "cannot write to output folder" in err and "writable --out" in err
     common = ["train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps", "16", "--eval-freq", "0",
-              "--no-progress", "--set", "net_arch=[8]", "--out", str(tmp_path / "r")]
+              "--quiet", "--set", "net_arch=[8]", "--out", str(tmp_path / "r")]
     rc, out, _ = bench(*common)
     assert rc == 0 and "seed 0: complete, 20 steps" in out  # whole A2C rollouts of 5
     before = (tmp_path / "r/Pendulum-v1/a2c/seed0/manifest.json").read_text()
@@ -74,7 +74,7 @@ def test_evaluate_cli_prints_aggregate_and_lists_skipped(tmp_path):
     (tmp_path / "r/x/ppo/seed0").mkdir(parents=True)
     (tmp_path / "r/x/ppo/seed0/manifest.json").write_text(json.dumps({"env": "x", "algo": "ppo", "seed": 0,
                                                                       "status": "running"}))
-    rc, out, err = bench("evaluate", "--runs", str(tmp_path / "r"), "--episodes", "2", "--out", str(tmp_path / "rep"))
+    rc, out, err = bench("evaluate", "--runs", str(tmp_path / "r"), "--episodes", "2", "--report-dir", str(tmp_path / "rep"))
     assert rc == 1  # nothing could be evaluated
     assert "run status is 'running'" in (tmp_path / "rep/skipped.md").read_text()
 
@@ -148,7 +148,7 @@ def test_train_default_output_is_under_bench_home(tmp_path):
 
     env = dict(os.environ, BENCH_HOME=str(tmp_path / "home"))
     proc = subprocess.run([sys.executable, "-m", "bench", "train", "--env", "Pendulum-v1", "--algo", "a2c",
-                           "--timesteps", "10", "--eval-freq", "0", "--no-progress", "--set", "net_arch=[8]"],
+                           "--timesteps", "10", "--eval-freq", "0", "--quiet", "--set", "net_arch=[8]"],
                           capture_output=True, text=True, cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "home/results/Pendulum-v1/a2c/seed0/manifest.json").is_file()
@@ -168,7 +168,7 @@ def test_learning_starts_warning_is_one_line(tmp_path, capsys):
     from bench.cli import main
 
     assert main(["train", "--env", "Pendulum-v1", "--algo", "sac", "--timesteps", "50", "--eval-freq", "0",
-                 "--no-progress", "--set", "buffer_size=1000", "--set", "net_arch=[8]",
+                 "--quiet", "--set", "buffer_size=1000", "--set", "net_arch=[8]",
                  "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["warning: --timesteps 50 <= learning_starts 100: sac will make no gradient step "

@@ -66,7 +66,8 @@ def test_a_budget_past_any_machine_is_refused_before_anything_runs(tmp_path, cap
                                                                    message):
     _forbid(monkeypatch, forbidden)
     argv = [str(tmp_path / "runs") if a == "RUNS" else a for a in argv]
-    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    out_flag = "--report-dir" if argv[0] == "evaluate" else "--out"  # where each command writes
+    assert main([*argv, out_flag, str(tmp_path / "out")]) == 2
     assert _one_error_line(capsys).startswith(message)
     assert not (tmp_path / "out").exists()
 
@@ -171,7 +172,7 @@ def _bench(*args):
 
 
 TRAIN = ["train", "--env", "Pendulum-v1", "--algo", "a2c", "--eval-freq", "100", "--eval-episodes", "1",
-         "--set", "net_arch=[8]", "--no-progress"]
+         "--set", "net_arch=[8]", "--quiet"]
 
 
 @pytest.mark.slow
@@ -179,7 +180,7 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
     run = small_disk / "r/Pendulum-v1/a2c/seed0"
     p = _bench(*TRAIN, "--timesteps", "400", "--out", small_disk / "r")
     assert p.returncode == 0, p.stderr
-    p = _bench("evaluate", "--runs", small_disk / "r", "--episodes", "2", "--out", small_disk / "ev", "--quiet")
+    p = _bench("evaluate", "--runs", small_disk / "r", "--episodes", "2", "--report-dir", small_disk / "ev", "--quiet")
     assert p.returncode == 0, p.stderr
     before = {f: f.read_bytes() for f in [*run.rglob("*"), *(small_disk / "ev").rglob("*")] if f.is_file()}
     evals_before = pd.read_csv(run / "eval.csv")
@@ -204,7 +205,7 @@ def test_train_and_evaluate_on_a_full_disk_say_so_in_one_line_and_lose_nothing(t
     pd.testing.assert_frame_equal(monitor.iloc[:len(monitor_before)], monitor_before)
     assert not [f for f in run.rglob("*") if ".tmp" in f.name]  # no half-written temporary file
 
-    p = _bench("evaluate", "--runs", small_disk / "r", "--episodes", "20", "--out", small_disk / "ev",
+    p = _bench("evaluate", "--runs", small_disk / "r", "--episodes", "20", "--report-dir", small_disk / "ev",
                "--quiet")
     lines = [x for x in p.stderr.strip().splitlines() if not x.startswith(("evaluated", "skipped"))]
     assert p.returncode == 1 and len(lines) == 1, p.stderr[-3000:]

@@ -285,7 +285,7 @@ def test_budget_meaning_from_the_manifest():
 def test_evaluate_cli_on_a_file_is_one_line_error_and_writes_nothing(tmp_path):
     f = tmp_path / "runs.txt"
     f.write_text("x")
-    r = subprocess.run([sys.executable, "-m", "bench", "evaluate", "--runs", str(f), "--out", str(tmp_path / "o")],
+    r = subprocess.run([sys.executable, "-m", "bench", "evaluate", "--runs", str(f), "--report-dir", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().startswith("error: --runs") and len(r.stderr.strip().splitlines()) == 1

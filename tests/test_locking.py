@@ -100,8 +100,8 @@ def test_second_writer_of_a_table_or_grid_folder_stops_naming_the_holder(tmp_pat
                  "--episodes", "1", "--eval-freq", "0", "--out", str(out), "--allow-dirty", *PPO_TINY]
     if command == "grid-tables":
         assert run_bench(*grid_args).returncode == 0
-    argv = {"evaluate": ["evaluate", "--runs", str(runs), "--episodes", "1", "--out", str(out)],
-            "report": ["report", "--runs", str(runs), "--out", str(out), "--reps", "50", "--quiet"],
+    argv = {"evaluate": ["evaluate", "--runs", str(runs), "--episodes", "1", "--report-dir", str(out)],
+            "report": ["report", "--runs", str(runs), "--report-dir", str(out), "--reps", "50", "--quiet"],
             "grid-tables": [*grid_args, "--tables"],
             "grid": grid_args}[command]
     target = out / "tables" if command == "grid-tables" else out

@@ -51,7 +51,7 @@ def tiny_runs(tmp_path_factory):
 
 
 @pytest.mark.parametrize("env,algo,extra", [("Hopper-v5", "ppo", []), ("BipedalWalker-v3", "a2c", []),
-                                            ("LaikagoHurdle-v0", "ppo", ["--set", "height=0.3"])])
+                                            ("LaikagoHurdle-v0", "ppo", ["--task-param", "height=0.3"])])
 @pytest.mark.slow
 def test_clip_of_a_test_episode_has_one_frame_per_step_and_the_evaluate_return(tiny_runs, tmp_path, env, algo,
                                                                                extra):
@@ -98,7 +98,7 @@ def test_default_out_is_the_run_folder_and_the_report_embeds_it_or_records_it(ti
     shutil.rmtree(run_dir / "videos")
     write_report(compute_report(tmp_path / "results", episodes=False, reps=20, fast_reps=20), tmp_path / "plain")
     assert "## Videos" not in (tmp_path / "plain/report.md").read_text()
-    p = _bench("report", "--runs", tmp_path / "results", "--out", tmp_path / "rec", "--videos", "--no-episodes",
+    p = _bench("report", "--runs", tmp_path / "results", "--report-dir", tmp_path / "rec", "--videos", "--no-episodes-table",
                "--reps", "20", "--fast-reps", "20")
     assert p.returncode == 0, p.stderr[-2000:]
     info = json.loads((tmp_path / "rec/videos/Hopper-v5/ppo-seed0.json").read_text())
@@ -153,8 +153,8 @@ def test_unknown_stage_unwritable_out_and_bad_set_are_one_error_line(tiny_runs, 
     _one_error(capsys, ["record", "--buffer", str(HURDLE_BUFFER), "--stage", "0", "--out", str(blocker / "v")],
                "cannot write", "--out")
     run_dir = tiny_runs / "LaikagoHurdle-v0/ppo/seed0"
-    _one_error(capsys, ["record", "--run", str(run_dir), "--set", "width=1"], "height=V")
-    _one_error(capsys, ["record", "--run", str(run_dir), "--set", "height=2"], "[0.0, 0.4]")
+    _one_error(capsys, ["record", "--run", str(run_dir), "--task-param", "width=1"], "height=V")
+    _one_error(capsys, ["record", "--run", str(run_dir), "--task-param", "height=2"], "[0.0, 0.4]")
     _one_error(capsys, ["record", "--run", str(run_dir), "--out", str(blocker / "clip.mp4")], "cannot write")
     _one_error(capsys, ["record", "--run", str(run_dir), "--out", str(blocker / "deeper/still")], "cannot write")
     _one_error(capsys, ["record", "--buffer", str(tmp_path / "none")], "does not exist")
@@ -219,7 +219,8 @@ def test_caption_spaces_are_visible_gaps_wider_than_any_gap_inside_a_word():
 
 
 def test_a_negative_seed_is_one_error_line(tmp_path, capsys):
-    _one_error(capsys, ["record", "--run", str(tmp_path), "--seed", "-1"], "--seed must be >= 0", "got -1")
+    _one_error(capsys, ["record", "--run", str(tmp_path), "--reset-seed", "-1"], "--reset-seed must be >= 0",
+               "got -1")
 
 
 def test_out_ending_in_mp4_is_the_file_for_run_and_buffer_alike(tmp_path):

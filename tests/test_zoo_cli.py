@@ -3,6 +3,7 @@ sourced and asked for completions the way bash asks it."""
 
 from __future__ import annotations
 
+import argparse
 import re
 import shutil
 import subprocess
@@ -64,8 +65,10 @@ def test_bash_completion_names_the_subcommands_and_their_flags(capsys):
     assert _bash_complete(script, ["bench", "li"]) == ["list"]
     assert sorted(_bash_complete(script, ["bench", "list", "--"])) == sorted(
         ["--help", "--algo", "--env", "--preset", "--grids", "--spaces"])
-    train_flags = {a for act in build_parser().commands["train"]._actions for a in act.option_strings}
+    train_flags = {a for act in build_parser().commands["train"]._actions for a in act.option_strings
+                   if act.help != argparse.SUPPRESS}  # deprecated spellings are not offered
     assert set(_bash_complete(script, ["bench", "train", "--"])) == {f for f in train_flags if f.startswith("--")}
+    assert "--quiet" in train_flags and "--no-progress" not in _bash_complete(script, ["bench", "train", "--no-"])
     assert _bash_complete(script, ["bench", "completion", ""]) == ["bash", "zsh"]
     assert _bash_complete(script, ["bench", "grid", "--engine", ""]) == ["local", "ray"]
 

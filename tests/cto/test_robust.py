@@ -166,11 +166,11 @@ def test_table_counts_equal_env_step_replays():
 
 def test_robustness_bad_input(tmp_path, capsys):
     assert main(["cto", "--task", "hurdle", "--robustness", str(ROOT / "results" / "cto" / "jump_up" / "curricular"),
-                 "--trials", "2", "--reports", str(tmp_path / "r")]) == 2
+                 "--trials", "2", "--report-dir", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "is for task 'jump_up', not 'hurdle'" in err and "\n" not in err
     assert main(["cto", "--task", "hurdle", "--robustness", str(tmp_path), "--trials", "0",
-                 "--reports", str(tmp_path / "r")]) == 2
+                 "--report-dir", str(tmp_path / "r")]) == 2
     assert "--trials must be >= 1, got 0" in capsys.readouterr().err
     assert main(["cto", "--task", "hurdle", "--perturbations", "2", "--target", "1.5", "--out", str(tmp_path / "o")]) == 2
     assert "--target must be in (0, 1]" in capsys.readouterr().err

@@ -228,8 +228,8 @@ def test_bad_input_is_one_line_error_exit_2(tmp_path, capsys, setup, msg):
         from bench.report.synthetic import write_run
 
         write_run(runs, "Hopper-v5", "PPO", 1, [1, 2], np.ones(2))
-        extra = ["--episodes", tmp_path / "missing.csv"] if setup == "bad_episodes" else ["--reps", 0]
-    assert _run("--runs", runs, "--out", tmp_path / "out", *extra) == 2
+        extra = ["--episodes-table", tmp_path / "missing.csv"] if setup == "bad_episodes" else ["--reps", 0]
+    assert _run("--runs", runs, "--report-dir", tmp_path / "out", *extra) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and msg in err and err.count("\n") == 1
     assert not (tmp_path / "out" / "report.md").exists()
