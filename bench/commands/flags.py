@@ -58,13 +58,11 @@ class DeprecatedAlias(argparse.Action):
         self.target(parser, namespace, values, self.target.option_strings[0])
 
 
-def add_flag(parser, flag: str, group=None, **kwargs) -> argparse.Action:
-    """``(group or parser).add_argument(flag, **kwargs)`` plus the old spelling :data:`VOCABULARY`
-    lists for this command (``parser.prog``'s last word) as a hidden :class:`DeprecatedAlias` of it,
-    in the same group so that mutual exclusion holds for it too."""
-    where = group if group is not None else parser
-    action = where.add_argument(flag, **kwargs)
+def add_flag(parser, flag: str, **kwargs) -> argparse.Action:
+    """``parser.add_argument(flag, **kwargs)`` plus the old spelling :data:`VOCABULARY` lists for
+    this command (``parser.prog``'s last word) as a hidden :class:`DeprecatedAlias` of it."""
+    action = parser.add_argument(flag, **kwargs)
     old = [o for o, new in deprecated_aliases(parser.prog.split()[-1]).items() if new == flag]
     if old:
-        where.add_argument(*old, dest=action.dest, action=DeprecatedAlias, target=action)
+        parser.add_argument(*old, dest=action.dest, action=DeprecatedAlias, target=action)
     return action
