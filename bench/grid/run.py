@@ -167,7 +167,7 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
 
     previous = read_grid_manifest(out)
     cells = [replace(c, spec=replace(c.spec, **(track or {}))) for c in plan(grid, out, force=force)]
-    ensure_writable_dir(report, "--report")
+    ensure_writable_dir(report, "--report-dir")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
                "workers": workers, "host": host_info().get("hostname"), "command": command_line()}
@@ -286,7 +286,7 @@ def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
             pending[c.key] = f"not complete yet ({c.state.status}, {c.state.steps_done:,}/{c.budget:,} steps)"
         elif grid.test_episodes and evaluated_episodes(run_dir_for(c.spec)) < grid.test_episodes:
             pending[c.key] = "trained, test episodes not played yet"
-    ensure_writable_dir(report, "--report")
+    ensure_writable_dir(report, "--report-dir")
     return _tables(grid, cells, out, report, {}, say, pending=pending)
 
 
@@ -320,7 +320,7 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     from bench.tables import staged
 
     # the whole set (tables and grid_budget.md) through one staging folder, under the report folder's lock
-    with exclusive(report / FOLDER_LOCK, str(report), "--report"), staged(report) as staging:
+    with exclusive(report / FOLDER_LOCK, str(report), "--report-dir"), staged(report) as staging:
         if grid.test_episodes:
             write_tables(episodes, staging, skipped)
         atomic_write_text(staging / "grid_budget.md", f"Budget of grid {grid.name}: {kind}\n\n"
