@@ -64,7 +64,7 @@ def test_second_train_on_a_folder_stops_naming_the_first(tmp_path):
     monitor.csv rows ran together, one session was lost)."""
     out = tmp_path / "w"
     args = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--timesteps", "1000000", "--seed", "0",
-            "--eval-freq", "1024", "--no-progress", "--out", str(out), *PPO_TINY]  # stopped below
+            "--eval-freq", "1024", "--quiet", "--out", str(out), *PPO_TINY]  # stopped below
     rd = out / "Pendulum-v1" / "ppo" / "seed0"
     first = subprocess.Popen(bench_cmd(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -89,14 +89,14 @@ def test_grid_records_paths_relative_to_its_out(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "far/grid"
     args = ["grid", "--envs", "Pendulum-v1", "--algos", "ppo", "--seeds", "0", "--timesteps", "64",
-            "--episodes", "1", "--eval-freq", "0", "--workers", "1", "--out", str(out), "--report",
+            "--episodes", "1", "--eval-freq", "0", "--workers", "1", "--out", str(out), "--report-dir",
             str(out / "tables"), "--allow-dirty", *PPO_TINY]
     monkeypatch.setattr(sys, "argv", [str(ROOT / "bench/__main__.py"), *args])  # as `python -m bench` types it
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert "out far/grid" in printed and "run folders in far/grid/, tables in far/grid/tables/" in printed
     gm = json.loads((out / "grid.json").read_text())
-    assert gm["sessions"][-1]["command"].endswith(f"--out far/grid --report far/grid/tables --allow-dirty "
+    assert gm["sessions"][-1]["command"].endswith(f"--out far/grid --report-dir far/grid/tables --allow-dirty "
                                                   f"{' '.join(PPO_TINY)}")
     for name in ("grid.json", "Pendulum-v1/ppo/seed0/manifest.json", "Pendulum-v1/ppo/seed0/test_episodes.csv",
                  "tables/episodes.csv"):

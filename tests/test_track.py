@@ -30,7 +30,7 @@ def test_train_with_track_logs_params_tags_evaluations_and_the_manifest(tmp_path
     env = {**os.environ, "BENCH_HOME": str(tmp_path / "home")}
     proc = subprocess.run([sys.executable, "-m", "bench", "train", "--algo", "ppo", "--env", "Pendulum-v1",
                            "--preset", "sb3", "--set", "n_steps=128", "--set", "n_epochs=1", "--timesteps", "512",
-                           "--eval-freq", "256", "--eval-episodes", "2", "--track", "mlflow", "--no-progress"],
+                           "--eval-freq", "256", "--eval-episodes", "2", "--track", "mlflow", "--quiet"],
                           capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     run_dir = tmp_path / "home" / "results" / "Pendulum-v1" / "ppo" / "seed0"

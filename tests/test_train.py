@@ -367,7 +367,7 @@ def test_sigkilled_run_keeps_its_session_and_resumes(tmp_path):
 
     rd = tmp_path / "r" / "Pendulum-v1" / "a2c" / "seed0"
     cmd = [sys.executable, "-m", "bench", "train", "--env", "Pendulum-v1", "--algo", "a2c", "--timesteps",
-           "1000000", "--eval-freq", "0", "--no-progress", "--set", "net_arch=[8]", "--checkpoint-freq", "0",
+           "1000000", "--eval-freq", "0", "--quiet", "--set", "net_arch=[8]", "--checkpoint-freq", "0",
            "--checkpoint-minutes", "0.002", "--out", str(tmp_path / "r")]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:

@@ -145,7 +145,7 @@ def test_train_from_a_zoo_entry_records_its_budget_and_sources(tmp_path):
     path.write_text(yaml.safe_dump(data))
     proc = _bench("train", "--algo", "ppo", "--env", "Pendulum-v1", "--hyperparams", str(path),
                   "--set", "n_steps=64", "--set", "n_epochs=1", "--eval-freq", "256", "--eval-episodes", "1",
-                  "--out", str(tmp_path / "out"), "--no-progress", cwd=tmp_path)
+                  "--out", str(tmp_path / "out"), "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert f"note: budget 512 steps: n_timesteps of {path} entry Pendulum-v1" in proc.stderr
     m = json.loads((tmp_path / "out" / "Pendulum-v1" / "ppo" / "seed0" / "manifest.json").read_text())

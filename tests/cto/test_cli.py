@@ -190,7 +190,7 @@ def test_bad_buffer_on_the_command_line(case, msg, tiny_run, tmp_path, capsys):
 def test_summarize(tiny_run, tmp_path, capsys):
     import pandas as pd
 
-    assert main(["cto", "--task", "hurdle", "--summarize", str(tiny_run), "--reports", str(tmp_path)]) == 0
+    assert main(["cto", "--task", "hurdle", "--summarize", str(tiny_run), "--report-dir", str(tmp_path)]) == 0
     df = pd.read_csv(tmp_path / "seeds.csv")
     assert list(df.task) == ["hurdle"] and list(df.seed) == [0] and list(df.evaluations) == [16]
     assert {"curricular_hardest_solved", "vanilla_hardest_solved", "vanilla_evals_to_hardest_success"} <= set(df)

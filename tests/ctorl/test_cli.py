@@ -16,7 +16,7 @@ SMOKE = ["--set", "n_envs=1", "--set", "n_steps=64", "--set", "batch_size=64", "
 
 def _train(tmp_path, env, *extra):
     return main(["train", "--algo", "cto-rl", "--env", env, "--timesteps", "128", *SMOKE, "--eval-freq", "128",
-                 "--eval-episodes", "1", "--no-progress", "--out", str(tmp_path / "runs"), *extra])
+                 "--eval-episodes", "1", "--quiet", "--out", str(tmp_path / "runs"), *extra])
 
 
 @pytest.mark.parametrize("env", ["LaikagoJumpUp-v0", "LaikagoHurdle-v0"])

@@ -14,7 +14,7 @@ SMOKE = ["--set", "n_envs=1", "--set", "n_steps=64", "--set", "batch_size=64", "
 
 def test_tracking_summary_is_the_mean_over_imitated_steps(tmp_path, capsys):
     assert main(["train", "--algo", "cto-rl", "--env", "LaikagoJumpUp-v0", "--timesteps", "128", *SMOKE,
-                 "--set", "reset_height=0.4", "--set", "reset_x=0.0", "--eval-freq", "0", "--no-progress",
+                 "--set", "reset_height=0.4", "--set", "reset_x=0.0", "--eval-freq", "0", "--quiet",
                  "--out", str(tmp_path / "runs")]) == 0
     run = tmp_path / "runs" / "LaikagoJumpUp-v0" / "cto-rl" / "seed0"
     assert tracking_main(["--run", str(run), "--episodes", "3", "--out", str(tmp_path / "tr")]) == 0

@@ -235,7 +235,7 @@ def test_tables_of_the_cells_complete_so_far_train_nothing(tmp_path, capsys):
 
     grid = from_dict({**_dump_dict(_tiny_grid(tmp_path)), "seeds": [0, 1, 2]}, name="t")
     spec, out, report = _dump(tmp_path, grid), tmp_path / "out", tmp_path / "interim"
-    assert main(["grid", "--grid", spec, "--out", str(out), "--report", str(report), "--tables"]) == 2
+    assert main(["grid", "--grid", spec, "--out", str(out), "--report-dir", str(report), "--tables"]) == 2
     assert f"no grid has run in '{out}' yet" in capsys.readouterr().err and not report.exists()
     res = run_bench("grid", "--grid", spec, "--out", str(out), "--allow-dirty", "--workers", "1")
     assert res.returncode == 0, res.stdout + res.stderr
@@ -246,7 +246,7 @@ def test_tables_of_the_cells_complete_so_far_train_nothing(tmp_path, capsys):
     (seed2 / "manifest.json").write_text(json.dumps(m))
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
 
-    assert main(["grid", "--grid", spec, "--out", str(out), "--report", str(report), "--tables"]) == 0
+    assert main(["grid", "--grid", spec, "--out", str(out), "--report-dir", str(report), "--tables"]) == 0
     printed = capsys.readouterr().out
     episodes = pd.read_csv(report / "episodes.csv")
     assert episodes["seed"].tolist() == [0] and episodes["return"].iloc[0] == pytest.approx(

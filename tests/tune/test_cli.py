@@ -67,7 +67,7 @@ def test_report_files_tables_and_best_file_trains(tmp_path, capsys):
     capsys.readouterr()
     assert main(["train", "--algo", "ppo", "--env", "Pendulum-v1", "--timesteps", "200", "--hyperparams",
                  str(folder / "best.yaml"), "--out", str(tmp_path / "train"), "--eval-freq", "0",
-                 "--no-progress"]) == 0
+                 "--quiet"]) == 0
     import json
 
     manifest = json.loads((tmp_path / "train" / "Pendulum-v1" / "ppo" / "seed0" / "manifest.json").read_text())
