@@ -118,13 +118,13 @@ def load_run(run_dir: Path) -> LoadedRun:
     """Load a finished run's final model; raise ValueError with a reason if not usable."""
     import pickle
 
-    from bench.registry import get_algo
+    from bench.backend import manifest_class
 
     run_dir = Path(run_dir)
     manifest = read_manifest(run_dir)
     if not (run_dir / "model.zip").is_file():
         raise ValueError("no final model.zip")
-    cls = get_algo(manifest["algo"]).load_class()
+    cls = manifest_class(manifest)  # the class of the backend the run was trained with (bench.backend)
     try:
         model = cls.load(str(run_dir / "model.zip"), device="cpu")
     except Exception as exc:  # noqa: BLE001 - a corrupt zip is a reason to skip, not to stop

@@ -13,7 +13,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from bench.config import RunSpec, resolve_hyperparams
+from bench.backend import check_backend, check_hyperparams
+from bench.config import RunSpec, resolve_hyperparams, resolve_with_sources
 from bench.errors import UserError
 from bench.io import read_json
 from bench.registry import AlgoEntry, EnvEntry, get_algo, get_env
@@ -46,7 +47,11 @@ def check_spec(spec: RunSpec) -> tuple[EnvEntry, AlgoEntry, dict[str, Any]]:
         raise UserError(f"--seed must be >= 0, got {spec.seed}")
     if not isinstance(spec.torch_threads, int) or spec.torch_threads < 1:
         raise UserError(f"--threads must be an integer >= 1 (torch threads of the run), got {spec.torch_threads}")
+    check_backend(spec.backend, algo)
     hp = resolve_hyperparams(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
+    if spec.backend != "sb3":  # the backend's class signatures decide what it takes (bench.backend)
+        sources = resolve_with_sources(spec.algo, spec.env, spec.preset, spec.hyperparams_file, spec.overrides)
+        check_hyperparams(algo, hp, spec.backend, {k: where for k, (_v, where) in sources.items()})
     if spec.tensorboard:
         check_tensorboard()
     check_tracking(spec)  # --track: the store opened here, by the driver, before any worker writes to it

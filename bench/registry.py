@@ -102,6 +102,9 @@ class AlgoEntry:
         families: env families it runs on (None: any).
         policy: the default of the ``policy`` hyperparameter: the SB3 policy name the class
             knows (``MlpPolicy``; recurrent PPO: ``MlpLstmPolicy``).
+        backends: ``backend -> "module:ClassName"`` of the same algorithm in another
+            implementation of SB3's API (``sbx``: SBX, SB3 in JAX), for ``--backend``; the
+            ``sb3`` backend is ``class_path`` itself (see :mod:`bench.backend`).
         validator: ``"module:function"`` called as ``function(hp, env_entry)`` when the
             hyperparameters are resolved (before anything is written); raises
             :class:`UserError` for values the types alone do not rule out. None for none.
@@ -118,6 +121,7 @@ class AlgoEntry:
     families: tuple[str, ...] | None = None
     validator: str | None = None
     policy: str = "MlpPolicy"
+    backends: dict[str, str] = field(default_factory=dict)
 
     def load_class(self):
         return _load(self.class_path)
@@ -198,9 +202,11 @@ ALGOS: dict[str, AlgoEntry] = {
         AlgoEntry("a2c", "stable_baselines3:A2C", "on_policy", "advantage actor-critic (SB3)",
                   smoke={"n_steps": 8}),
         AlgoEntry("sac", "stable_baselines3:SAC", "off_policy", "soft actor-critic (SB3)",
-                  smoke={"learning_starts": 100, "batch_size": 32, "buffer_size": 1000}),
+                  smoke={"learning_starts": 100, "batch_size": 32, "buffer_size": 1000},
+                  backends={"sbx": "sbx:SAC"}),
         AlgoEntry("td3", "stable_baselines3:TD3", "off_policy", "twin delayed DDPG (SB3)",
-                  smoke={"learning_starts": 100, "batch_size": 32, "buffer_size": 1000}),
+                  smoke={"learning_starts": 100, "batch_size": 32, "buffer_size": 1000},
+                  backends={"sbx": "sbx:TD3"}),
         AlgoEntry("cto-rl", "stable_baselines3:PPO", "on_policy",
                   "CTO-RL: PPO + imitation of the CTO buffer (seed 000; bench/ctorl)",
                   smoke={"n_envs": 1, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -233,10 +239,10 @@ ALGOS.update({
     for a in [
         AlgoEntry("tqc", "sb3_contrib:TQC", "off_policy",
                   "truncated quantile critics: SAC with distributional critics (sb3-contrib)",
-                  search_space="sac", smoke=dict(_OFF_POLICY_SMOKE)),
+                  search_space="sac", smoke=dict(_OFF_POLICY_SMOKE), backends={"sbx": "sbx:TQC"}),
         AlgoEntry("crossq", "sb3_contrib:CrossQ", "off_policy",
                   "CrossQ: SAC with batch-normalised critics and no target network (sb3-contrib)",
-                  smoke=dict(_OFF_POLICY_SMOKE)),
+                  smoke=dict(_OFF_POLICY_SMOKE), backends={"sbx": "sbx:CrossQ"}),
         # zoo's `ppo_lstm`; its policy keeps LSTM states across steps, reset at episode starts
         AlgoEntry("ppo-lstm", "sb3_contrib:RecurrentPPO", "on_policy", "recurrent PPO, LSTM policy (sb3-contrib)",
                   search_space="ppo", policy="MlpLstmPolicy", smoke={"n_steps": 64, "batch_size": 64, "n_epochs": 1}),

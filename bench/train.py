@@ -33,8 +33,9 @@ from typing import Any, Iterator
 import numpy as np
 
 from bench import __version__
+from bench import backend as backends
 from bench.callbacks import EVAL_COLUMNS, SUCCESS_COLUMN, Diverged, OnEval, OnEvalHook, PeriodicEvaluation, RolloutCheckpoint
-from bench.config import RunSpec, model_kwargs, resolve_with_sources
+from bench.config import RunSpec, resolve_with_sources
 from bench.errors import BenchWarning, CommandFailed, UserError
 from bench.io import atomic_path, atomic_write_json, ensure_writable_dir
 from bench.paths import shown_path
@@ -265,7 +266,7 @@ def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], ol
         "hyperparams_sources": {k: where for k, (_v, where) in  # per key: class/suite default, preset, file, --set
                                 resolve_with_sources(spec.algo, spec.env, spec.preset, spec.hyperparams_file,
                                                      spec.overrides).items()},
-        "algo_class": algo_entry.class_path,
+        "algo_class": backends.class_path(algo_entry, spec.backend), "backend": spec.backend,
         "timesteps": spec.timesteps,
         "steps_done": start_steps,
         "checkpoint_steps": start_steps,
@@ -277,7 +278,7 @@ def _start_manifest(spec: RunSpec, algo_entry: AlgoEntry, hp: dict[str, Any], ol
         "checkpoint_minutes": spec.checkpoint_minutes,
         "torch_threads": spec.torch_threads,
         "status": "running",
-        "versions": package_versions(),
+        "versions": {**package_versions(), **backends.versions(spec.backend)},
         "git_commit": git_commit(),
         "host": host_info(),
         "command": command_line(),
@@ -323,13 +324,13 @@ def _build(spec: RunSpec, env_entry: EnvEntry, algo_entry: AlgoEntry, hp: dict[s
            resume: bool, start_steps: int):
     """Training env, evaluation env and model (loaded from the checkpoint on resume)."""
     ckpt = run_dir / "checkpoints"
-    cls = algo_entry.load_class()
+    cls = backends.model_class(algo_entry, spec.backend)
     train_env = make_train_env(env_entry, algo_entry, hp, run_dir, resume)
     with _checkpoint_file(run_dir, ckpt / "vecnormalize.pkl", active=resume):
         train_env = wrap_normalize(train_env, hp, ckpt / "vecnormalize.pkl" if resume else None, training=True)
     eval_env = wrap_normalize(make_eval_env(env_entry, algo_entry, hp), hp, None, training=False)
     action_dim = int(np.prod(train_env.action_space.shape)) if train_env.action_space.shape else None
-    kwargs = model_kwargs(spec.algo, hp, action_dim)
+    kwargs = backends.model_kwargs(algo_entry, hp, spec.backend, action_dim)
     if spec.tensorboard:
         kwargs["tensorboard_log"] = _tensorboard_dir(run_dir)
     if resume:

@@ -12,6 +12,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from bench.backend import check_resume_backend
 from bench.config import RunSpec
 from bench.errors import UserError
 from bench.io import read_json
@@ -57,6 +58,7 @@ def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: di
         if old.get(key) != getattr(spec, key):
             raise UserError(f"cannot resume '{run_dir}': it was run with {key}={old.get(key)!r}, "
                             f"not {getattr(spec, key)!r}")
+    check_resume_backend(old, spec.backend, run_dir)
     old_hp = old.get("hyperparams") or {}
     changed = [k for k in sorted(set(hp) | set(old_hp)) if _jsonish(hp.get(k)) != _jsonish(old_hp.get(k))]
     if changed:

@@ -18,6 +18,7 @@ ONE_OFF = ("envs", "algos", "seeds", "timesteps")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.backend import add_argument as add_backend_argument
     from bench.track import add_arguments as add_tracking_arguments
 
     p = sub.add_parser(
@@ -33,6 +34,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 (override the grid's)")
     p.add_argument("--timesteps", type=int, default=None, help="budget per run for every cell (override the grid's)")
     p.add_argument("--preset", default=None, help="hyperparameter preset (override the grid's)")
+    add_backend_argument(p, default=None)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="hyperparameter override applied to every algorithm that has the key")
     p.add_argument("--episodes", type=int, default=None, help="test episodes per model (override the grid's)")
@@ -81,6 +83,8 @@ def resolve_grid(args):
         changes.update(timesteps=args.timesteps, budgets={})
     if args.preset is not None:
         changes["preset"] = args.preset
+    if args.backend is not None:
+        changes["backend"] = args.backend
     if args.set:
         changes["overrides"] = {**changes.get("overrides", grid.overrides), **parse_set(args.set)}
     if args.episodes is not None:
@@ -147,7 +151,7 @@ def recorded_grid(out: Path, asked, explicit: bool):
                         f"with --grid") from None
     if not explicit:
         return recorded
-    same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "overrides", "algo_overrides",
+    same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides", "algo_overrides",
             "smoke_overrides", "eval", "test_episodes")
     a, r = asked.to_dict(), recorded.to_dict()
     differ = [k for k in same if a[k] != r[k]]
@@ -160,7 +164,7 @@ def recorded_grid(out: Path, asked, explicit: bool):
 
 def _explicit(args) -> bool:
     return args.grid is not None or any(getattr(args, k) is not None for k in
-                                         (*ONE_OFF, "preset", "episodes", "eval_freq")) or bool(args.set)
+                                         (*ONE_OFF, "preset", "backend", "episodes", "eval_freq")) or bool(args.set)
 
 
 def run(args) -> int:

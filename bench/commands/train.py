@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.backend import add_argument as add_backend_argument
     from bench.config import available_presets
     from bench.track import add_arguments as add_tracking_arguments
 
@@ -43,6 +44,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="delete an existing run folder and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=1, help="torch threads for a single run (default 1)")
+    add_backend_argument(p)
     add_tracking_arguments(p)
     p.set_defaults(func=run)
     return p
@@ -65,7 +67,7 @@ def run(args) -> int:
                    checkpoint_freq=args.checkpoint_freq, checkpoint_minutes=args.checkpoint_minutes,
                    tensorboard=args.tensorboard, resume=args.resume, force=args.force,
                    progress=not args.no_progress, torch_threads=args.threads,
-                   track=args.track, tracking_uri=args.tracking_uri)
+                   track=args.track, tracking_uri=args.tracking_uri, backend=args.backend)
     if args.seeds is None:
         result = train(spec)
         _summary([(spec.seed, str(result.run_dir), result.manifest, None)], result.evals)

@@ -71,6 +71,9 @@ class RunSpec:
     """Experiment tracker (``mlflow``: params, tags, evaluations, manifest; see bench.track), or None."""
     tracking_uri: str | None = None
     """The tracker's store (default: an SQLite store in ``bench.io.output_root()/mlruns``)."""
+    backend: str = "sb3"
+    """Implementation of the algorithm: ``sb3`` (the registry entry's class) or ``sbx`` (SBX, SB3 in JAX;
+    see bench.backend)."""
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -15,6 +15,7 @@ Keys (all but ``envs``, ``algos``, ``timesteps`` optional)::
     budgets:                   # per env or per env/algo, overriding `timesteps`
       Hopper-v5/sac: 10000
     preset: tuned
+    backend: sb3               # or sbx (bench.backend: SBX's class for every algo of the grid)
     overrides: {gamma: 0.99}   # applied to every algo that has the key
     algo_overrides: {ppo: {n_steps: 64}}
     smoke_overrides: false     # apply the registry's tiny-run overrides (AlgoEntry.smoke)
@@ -37,7 +38,7 @@ from bench.errors import UserError
 from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
-KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "overrides",
+KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides",
         "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget"}
 EVAL_KEYS = {"freq", "episodes"}
 
@@ -60,6 +61,7 @@ class Grid:
     smoke_budget: bool = False
     description: str = ""
     source: str = ""
+    backend: str = "sb3"
 
     def budget(self, env: str, algo: str) -> int:
         return int(self.budgets.get(f"{env}/{algo}", self.budgets.get(env, self.timesteps)))
@@ -81,7 +83,7 @@ class Grid:
 
         return [RunSpec(env=e, algo=a, seed=s, timesteps=self.budget(e, a), preset=self.preset,
                         overrides=self.cell_overrides(a), out=Path(out), eval_freq=self.eval_freq,
-                        eval_episodes=self.eval_episodes, progress=False)
+                        eval_episodes=self.eval_episodes, progress=False, backend=self.backend)
                 for e in self.envs for a in self.algos for s in self.seeds]
 
     def total_steps(self) -> int:
@@ -90,7 +92,8 @@ class Grid:
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "description": self.description, "envs": list(self.envs),
                 "algos": list(self.algos), "seeds": list(self.seeds), "timesteps": self.timesteps,
-                "budgets": dict(self.budgets), "preset": self.preset, "overrides": dict(self.overrides),
+                "budgets": dict(self.budgets), "preset": self.preset, "backend": self.backend,
+                "overrides": dict(self.overrides),
                 "algo_overrides": {k: dict(v) for k, v in self.algo_overrides.items()},
                 "smoke_overrides": self.smoke_overrides,
                 "eval": {"freq": self.eval_freq, "episodes": self.eval_episodes},
@@ -155,7 +158,8 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
                 smoke_overrides=bool(data.get("smoke_overrides", False)),
                 eval_freq=ev.get("freq"), eval_episodes=ev.get("episodes"),
                 test_episodes=data.get("test_episodes", 10), smoke_budget=bool(data.get("smoke_budget", False)),
-                description=str(data.get("description") or ""), source=source)
+                description=str(data.get("description") or ""), source=source,
+                backend=str(data.get("backend") or "sb3"))
     return validate(grid)
 
 
@@ -163,6 +167,7 @@ def validate(grid: Grid) -> Grid:
     """Check every name, budget and key against the registries; canonical names back."""
     from bench.config import algo_schema, resolve_hyperparams
     from bench.config import validate as validate_layer
+    from bench.backend import check_backend
     from bench.registry import get_algo, get_env
 
     where = f"grid '{grid.source or grid.name}'"
@@ -176,6 +181,8 @@ def validate(grid: Grid) -> Grid:
     for e in envs:
         for a in algos:
             get_algo(a).check_env(get_env(e))
+    for a in algos:  # a backend (bench.backend) that lacks an algorithm of the grid: before any cell runs
+        check_backend(grid.backend, get_algo(a))
     _positive(grid.timesteps, "timesteps", where)
     for key, value in grid.budgets.items():
         env, _, algo = str(key).partition("/")
