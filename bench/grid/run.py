@@ -49,6 +49,7 @@ def _jsonish(v: Any) -> Any:
 def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status_only: bool = False) -> list[Cell]:
     """What each cell needs; raises UserError for a cell trained with other hyperparameters, and
     (unless ``status_only``: ``bench grid --status`` reports it) for a cell a live grid is training."""
+    from bench.backend import manifest_backend
     from bench.config import resolve_hyperparams
     from bench.registry import get_algo
     from bench.train import rounded_budget, run_dir_for
@@ -66,6 +67,9 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
                 k = changed[0]
                 raise UserError(f"cell '{rd}' was trained with {k}={old_hp.get(k)!r}, the grid now gives "
                                 f"{_jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
+            if manifest_backend(state.manifest) != spec.backend:  # bench.backend: another class's model
+                raise UserError(f"cell '{rd}' was trained with --backend {manifest_backend(state.manifest)}, the grid "
+                                f"now gives {spec.backend}; use another --out, or --force to retrain the grid")
         if force:
             action = "train"
             spec = replace(spec, force=True)
