@@ -46,7 +46,7 @@ def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path,
     m = json.loads((run_dir / "manifest.json").read_text())
     assert (m["backend"], m["algo_class"], m["status"], m["steps_done"]) == ("sbx", "sbx:SAC", "complete", 512)
     assert m["versions"]["sbx-rl"] == sbx.__version__ and {"jax", "jaxlib", "flax"} <= set(m["versions"])
-    assert pd.read_csv(run_dir / "eval.csv")["timesteps"].unique().tolist() == [256, 512]
+    assert pd.read_csv(run_dir / "eval.csv")["timesteps"].unique().tolist() == [0, 256, 512]
 
     # bench evaluate loads it with SBX's class; bench.load_run gives the same model and episodes
     assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--out", str(tmp_path / "ev"), "--quiet"]) == 0
@@ -69,13 +69,14 @@ def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path,
     cut = tmp_path / "b/Pendulum-v1/sac/seed0"
     assert json.loads((cut / "manifest.json").read_text())["checkpoint_steps"] == 256
     assert type(sbx.SAC.load(str(cut / "checkpoints/model.zip"), device="cpu")) is sbx.SAC
+    assert (cut / "checkpoints/replay_buffer.npz").is_file()  # SBX keeps SB3's replay buffer: resumed with it
     with pytest.raises(UserError, match="trained with --backend sbx, not sb3; pass --backend sbx to continue it"):
         train(_spec(tmp_path / "b", resume=True, backend="sb3"))
     resumed = train(_spec(tmp_path / "b", resume=True))
     assert (resumed.manifest["status"], resumed.manifest["steps_done"]) == ("complete", m["steps_done"])
     assert [s["from_steps"] for s in resumed.manifest["sessions"]] == [0, 256]
     assert resumed.manifest["backend"] == "sbx"
-    assert resumed.evals["timesteps"].tolist() == [256, 256, 512, 512]
+    assert resumed.evals["timesteps"].tolist() == [0, 0, 256, 256, 512, 512]  # none twice
 
 
 @pytest.mark.parametrize("command", [["train", "--env", "Pendulum-v1", "--timesteps", "64", "--out"],
