@@ -83,7 +83,7 @@ def resolve_grid(args):
         changes.update(timesteps=args.timesteps, budgets={})
     if args.preset is not None:
         changes["preset"] = args.preset
-    if args.backend is not None:
+    if getattr(args, "backend", None) is not None:  # callers of resolve_grid may build args without it
         changes["backend"] = args.backend
     if args.set:
         changes["overrides"] = {**changes.get("overrides", grid.overrides), **parse_set(args.set)}
@@ -163,7 +163,7 @@ def recorded_grid(out: Path, asked, explicit: bool):
 
 
 def _explicit(args) -> bool:
-    return args.grid is not None or any(getattr(args, k) is not None for k in
+    return args.grid is not None or any(getattr(args, k, None) is not None for k in
                                          (*ONE_OFF, "preset", "backend", "episodes", "eval_freq")) or bool(args.set)
 
 
