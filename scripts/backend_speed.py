@@ -36,7 +36,7 @@ def main() -> int:
         out = args.tmp / f"{i}-{backend}"
         cmd = [sys.executable, "-m", "bench", "train", "--algo", args.algo, "--env", args.env, "--backend", backend,
                "--timesteps", str(args.timesteps), "--preset", args.preset, "--eval-freq", "0", "--threads", "1",
-               "--out", str(out), "--no-progress", *[f"--set={s}" for s in args.set]]
+               "--out", str(out), "--quiet", *[f"--set={s}" for s in args.set]]
         load = "{:.2f}".format(os.getloadavg()[0])
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)

@@ -41,7 +41,7 @@ def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path,
     runs = tmp_path / "runs"
     assert main(["train", "--algo", "sac", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "512",
                  "--eval-freq", "256", "--eval-episodes", "2", "--checkpoint-freq", "256", "--out", str(runs),
-                 "--no-progress", *SMALL]) == 0
+                 "--quiet", *SMALL]) == 0
     run_dir = runs / "Pendulum-v1/sac/seed0"
     m = json.loads((run_dir / "manifest.json").read_text())
     assert (m["backend"], m["algo_class"], m["status"], m["steps_done"]) == ("sbx", "sbx:SAC", "complete", 512)
@@ -49,7 +49,7 @@ def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path,
     assert pd.read_csv(run_dir / "eval.csv")["timesteps"].unique().tolist() == [0, 256, 512]
 
     # bench evaluate loads it with SBX's class; bench.load_run gives the same model and episodes
-    assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--out", str(tmp_path / "ev"), "--quiet"]) == 0
+    assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--report-dir", str(tmp_path / "ev"), "--quiet"]) == 0
     episodes = pd.read_csv(tmp_path / "ev/episodes.csv")
     assert len(pd.read_csv(tmp_path / "ev/skipped.csv")) == 0
     assert episodes[["algo", "seed", "episode", "length"]].values.tolist() == [["sac", 0, 0, 200], ["sac", 0, 1, 200]]

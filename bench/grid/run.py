@@ -9,7 +9,6 @@ retried up to ``retries`` times in the same session.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass, replace
 from functools import partial
@@ -23,6 +22,7 @@ from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_stat
                               this_driver, write_grid_manifest)
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
+from bench.runfolder import changed_hyperparams, jsonish
 
 
 @dataclass
@@ -42,10 +42,6 @@ class Cell:
         return f"{self.spec.env} {self.spec.algo} seed{self.spec.seed}"
 
 
-def _jsonish(v: Any) -> Any:
-    return json.loads(json.dumps(v, default=str))
-
-
 def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status_only: bool = False) -> list[Cell]:
     """What each cell needs; raises UserError for a cell trained with other hyperparameters, and
     (unless ``status_only``: ``bench grid --status`` reports it) for a cell a live grid is training."""
@@ -62,11 +58,11 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
         state = cell_state(rd, budget, driver_alive=alive)
         old_hp = (state.manifest or {}).get("hyperparams")
         if not force and isinstance(old_hp, dict) and state.status != "left":
-            changed = sorted(k for k in set(old_hp) | set(hp) if _jsonish(old_hp.get(k)) != _jsonish(hp.get(k)))
+            changed = changed_hyperparams(old_hp, hp)
             if changed:
                 k = changed[0]
                 raise UserError(f"cell '{rd}' was trained with {k}={old_hp.get(k)!r}, the grid now gives "
-                                f"{_jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
+                                f"{jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
             if manifest_backend(state.manifest) != spec.backend:  # bench.backend: another class's model
                 raise UserError(f"cell '{rd}' was trained with --backend {manifest_backend(state.manifest)}, the grid "
                                 f"now gives {spec.backend}; use another --out, or --force to retrain the grid")
@@ -175,7 +171,7 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
 
     previous = read_grid_manifest(out)
     cells = [replace(c, spec=replace(c.spec, **(track or {}))) for c in plan(grid, out, force=force)]
-    ensure_writable_dir(report, "--report")
+    ensure_writable_dir(report, "--report-dir")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
                "workers": workers, "host": host_info().get("hostname"), "command": command_line()}
@@ -294,7 +290,7 @@ def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
             pending[c.key] = f"not complete yet ({c.state.status}, {c.state.steps_done:,}/{c.budget:,} steps)"
         elif grid.test_episodes and evaluated_episodes(run_dir_for(c.spec)) < grid.test_episodes:
             pending[c.key] = "trained, test episodes not played yet"
-    ensure_writable_dir(report, "--report")
+    ensure_writable_dir(report, "--report-dir")
     return _tables(grid, cells, out, report, {}, say, pending=pending)
 
 
@@ -328,7 +324,7 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     from bench.tables import staged
 
     # the whole set (tables and grid_budget.md) through one staging folder, under the report folder's lock
-    with exclusive(report / FOLDER_LOCK, str(report), "--report"), staged(report) as staging:
+    with exclusive(report / FOLDER_LOCK, str(report), "--report-dir"), staged(report) as staging:
         if grid.test_episodes:
             write_tables(episodes, staging, skipped)
         atomic_write_text(staging / "grid_budget.md", f"Budget of grid {grid.name}: {kind}\n\n"
