@@ -18,6 +18,7 @@ ONE_OFF = ("envs", "algos", "seeds", "timesteps")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from bench.backend import add_argument as add_backend_argument
     from bench.commands.flags import add_flag
     from bench.track import add_arguments as add_tracking_arguments
 
@@ -34,6 +35,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 (override the grid's)")
     p.add_argument("--timesteps", type=int, default=None, help="budget per run for every cell (override the grid's)")
     p.add_argument("--preset", default=None, help="hyperparameter preset (override the grid's)")
+    add_backend_argument(p, default=None)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="hyperparameter override applied to every algorithm that has the key")
     p.add_argument("--episodes", type=int, default=None, help="test episodes per model (override the grid's)")
@@ -82,6 +84,8 @@ def resolve_grid(args):
         changes.update(timesteps=args.timesteps, budgets={})
     if args.preset is not None:
         changes["preset"] = args.preset
+    if getattr(args, "backend", None) is not None:  # callers of resolve_grid may build args without it
+        changes["backend"] = args.backend
     if args.set:
         changes["overrides"] = {**changes.get("overrides", grid.overrides), **parse_set(args.set)}
     if args.episodes is not None:
@@ -148,7 +152,7 @@ def recorded_grid(out: Path, asked, explicit: bool):
                         f"with --grid") from None
     if not explicit:
         return recorded
-    same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "overrides", "algo_overrides",
+    same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides", "algo_overrides",
             "smoke_overrides", "eval", "test_episodes")
     a, r = asked.to_dict(), recorded.to_dict()
     differ = [k for k in same if a[k] != r[k]]
@@ -160,8 +164,8 @@ def recorded_grid(out: Path, asked, explicit: bool):
 
 
 def _explicit(args) -> bool:
-    return args.grid is not None or any(getattr(args, k) is not None for k in
-                                         (*ONE_OFF, "preset", "episodes", "eval_freq")) or bool(args.set)
+    return args.grid is not None or any(getattr(args, k, None) is not None for k in
+                                         (*ONE_OFF, "preset", "backend", "episodes", "eval_freq")) or bool(args.set)
 
 
 def run(args) -> int:
