@@ -369,7 +369,7 @@ def test_a_full_disk_while_evaluating_stops_in_one_line_and_keeps_the_tables(toy
     from bench.cli import main
 
     out = tmp_path / "ev"
-    args = ["evaluate", "--runs", str(toy_runs / "results"), "--episodes", "1", "--out", str(out), "--quiet"]
+    args = ["evaluate", "--runs", str(toy_runs / "results"), "--episodes", "1", "--report-dir", str(out), "--quiet"]
     assert main(args) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
 

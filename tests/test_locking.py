@@ -259,12 +259,12 @@ def test_evaluate_swap_killed_between_renames_is_finished_by_report(tmp_path):
 
     runs = _pendulum_runs(tmp_path / "runs")
     rep = tmp_path / "reports"
-    assert run_bench("evaluate", "--runs", str(runs), "--episodes", "1", "--out", str(rep), "--quiet").returncode == 0
-    killed = run_bench("evaluate", "--runs", str(runs), "--episodes", "3", "--out", str(rep), "--quiet",
+    assert run_bench("evaluate", "--runs", str(runs), "--episodes", "1", "--report-dir", str(rep), "--quiet").returncode == 0
+    killed = run_bench("evaluate", "--runs", str(runs), "--episodes", "3", "--report-dir", str(rep), "--quiet",
                        env={"BENCH_TEST_KILL_SWAP_AFTER": "2"})
     assert killed.returncode == -signal.SIGKILL
     assert len(staging_folders(rep)) == 1
-    assert main(["report", "--runs", str(runs), "--episodes", str(rep / "episodes.csv"), "--out",
+    assert main(["report", "--runs", str(runs), "--episodes-table", str(rep / "episodes.csv"), "--report-dir",
                  str(tmp_path / "r"), "--reps", "100", "--fast-reps", "50", "--quiet"]) == 0
     assert staging_folders(rep) == []
     episodes, agg = pd.read_csv(rep / "episodes.csv"), pd.read_csv(rep / "aggregate.csv")

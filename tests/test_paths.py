@@ -63,7 +63,7 @@ def test_evaluate_records_run_dir_relative_to_runs_and_the_report_resolves_it(tm
     assert '"command": "bench train --out runs"' in manifest and str(tmp_path) not in manifest
     assert '"hyperparams_file": "best.yaml"' in manifest
     out = home / "reports"  # bench evaluate's default folder, shared by every runs folder
-    assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--out", str(out), "--quiet"]) == 0
+    assert main(["evaluate", "--runs", str(runs), "--episodes", "2", "--report-dir", str(out), "--quiet"]) == 0
     episodes = pd.read_csv(out / "episodes.csv")
     assert episodes["run_dir"].tolist() == ["ToyTarget-v0/a2c/seed0"] * 2
     for f in out.rglob("*"):

@@ -60,7 +60,7 @@ def test_evaluate_rebuilds_the_v1_wrapper_of_a_committed_campaign_run(tmp_path):
     for name in ("manifest.json", "model.zip", "vecnormalize.pkl"):
         shutil.copy(src / name, dst / name)
     assert "imitation" not in json.loads((dst / "manifest.json").read_text())["hyperparams"]
-    assert main(["evaluate", "--runs", str(tmp_path / "runs"), "--episodes", "2", "--out", str(tmp_path / "rep")]) == 0
+    assert main(["evaluate", "--runs", str(tmp_path / "runs"), "--episodes", "2", "--report-dir", str(tmp_path / "rep")]) == 0
     eps = pd.read_csv(tmp_path / "rep" / "episodes.csv")
     assert len(eps) == 2 and set(eps["algo"]) == {"cto-rl"} and eps["length"].min() > 0
 

@@ -41,7 +41,7 @@ def test_the_committed_cto_rl_report_is_what_bench_report_writes_today(tmp_path,
         pytest.skip("the committed campaign is not in this checkout")
     monkeypatch.chdir(ROOT)  # the inputs typed as the committed report's command typed them
     before = _inputs_listing()
-    assert main(["report", "--runs", RUNS, "--episodes", EPISODES, "--out", str(tmp_path / "r"), "--quiet"]) == 0
+    assert main(["report", "--runs", RUNS, "--episodes-table", EPISODES, "--report-dir", str(tmp_path / "r"), "--quiet"]) == 0
     assert _inputs_listing() == before  # the committed inputs are only read
     new = tmp_path / "r"
     got, want = _sections((new / "report.md").read_text()), _sections((REPORT / "report.md").read_text())
