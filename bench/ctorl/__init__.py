@@ -62,12 +62,23 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "reset_x": ((float, type(None)), None, "v2: fixed block distance at training resets (null = the env's)"),
     "episode_after": ((int, type(None)), None, "v2: truncate training episodes this many steps after the "
                                                "reference's end (null = the env's episode end)"),
+    "approach": ((str,), "run", "v2: run (the hand-over fires as the trunk reaches the reference's start x) or "
+                                "stop (bench.ctorl.approach: reward toward the start state, hand-over only at "
+                                "the start spot at rest, training episodes that run past it end)"),
+    "stop_tol": ((float,), 0.1, "v2, approach stop: m, hand-over distance to the start spot; past it by more, "
+                                "a training episode ends"),
+    "stop_speed": ((float,), 0.3, "v2, approach stop: m/s, hand-over speed error against the start's; the "
+                                  "speed kernel's scale"),
+    "stop_scale": ((float,), 1.0, "v2, approach stop: m, length of the distance-to-spot kernel"),
+    "stop_near": ((float,), 0.5, "v2, approach stop: m, distance from the spot where the speed and pose "
+                                 "kernels come in"),
 }
+STOP_KEYS = ("stop_tol", "stop_speed", "stop_scale", "stop_near")
 VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after")}
+                "reset_x", "episode_after", "approach", *STOP_KEYS)}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -147,6 +158,17 @@ def validate(hp: dict[str, Any], env_entry) -> None:
                 "task_bound"):
         if not float(get(key)) > 0.0:
             raise UserError(f"hyperparameter '{key}' must be > 0, got {get(key)}; fix the value")
+    from bench.ctorl.approach import APPROACHES
+
+    if get("approach") not in APPROACHES:
+        raise UserError(f"hyperparameter 'approach' must be one of {', '.join(APPROACHES)}, got {get('approach')!r}; "
+                        "fix the value")
+    for key in STOP_KEYS:
+        if not (isinstance(get(key), (int, float)) and 0.0 < float(get(key)) < float("inf")):
+            raise UserError(f"hyperparameter '{key}' must be a finite number > 0, got {get(key)}; fix the value")
+        if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
+            raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
+                            f"{get('approach')}); drop it or pass --set approach=stop")
     if get("clock") not in CLOCKS:
         raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
                         "fix the value")

@@ -32,6 +32,11 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
   for each offset ``o`` in ``future`` (default 1, 5, 10) the reference frame at ``clock + o``
   (clamped to 0..F; ``o - 1`` during the approach): joint angles (12), block-relative trunk position
   (3) and quaternion (4).
+* **Approach** (``approach``): ``run`` (default, as above: the hand-over fires as the trunk crosses the
+  reference start's x, whatever its speed) or ``stop`` (:mod:`bench.ctorl.approach`: a bounded approach
+  reward toward the reference's start state, the hand-over only at the start spot at rest, training
+  episodes that run past the spot terminated; ``stop_tol``, ``stop_speed``, ``stop_scale``,
+  ``stop_near``).
 * **Options**: ``residual`` (the env gets ``clip(a_ref + a)``), ``reset_height`` / ``reset_x`` (fix the
   task at *training* resets, for single-stage pilots; evaluation keeps the env's task),
   ``episode_after`` (training episodes are truncated that many steps after the reference's end, so
@@ -57,6 +62,7 @@ import mujoco
 import numpy as np
 from gymnasium.spaces import Box
 
+from bench.ctorl.approach import StopParams, approach_reward, at_spot, passed_spot
 from bench.ctorl.imitation import TERM_WEIGHTS, CTOImitation, Reference, _yaw
 from envs.laikago import BLOCK_GAP, LEGS
 
@@ -80,6 +86,11 @@ class ImitationV2Params:
     reset_height: float | None = None
     reset_x: float | None = None
     episode_after: int | None = None
+    approach: str = "run"  # one of bench.ctorl.approach.APPROACHES
+    stop_tol: float = 0.1
+    stop_speed: float = 0.3
+    stop_scale: float = 1.0
+    stop_near: float = 0.5
 
 
 @dataclass
@@ -168,6 +179,7 @@ class ImitationV2(CTOImitation):
         high = np.concatenate([env.observation_space.high, [1.0, 1.0], np.full(n - 2, np.inf)])
         self.observation_space = Box(low, high, dtype=env.observation_space.dtype)
         self._k = len(self.references) - 1
+        self._stop = StopParams(params.stop_tol, params.stop_speed, params.stop_scale, params.stop_near)
 
     # ------------------------------------------------------------------ state
     def robot_features(self) -> Features:
@@ -198,6 +210,29 @@ class ImitationV2(CTOImitation):
         return bool(np.linalg.norm(dp) > self.params.et_dist
                     or float(_quat_angle(r.quat, d.qpos[3:7])) > self.params.et_rot)
 
+    # ------------------------------------------------------------------ approach: stop
+    def spot_error(self) -> tuple[float, float]:
+        """Signed trunk x past the reference's start spot (m) and planar speed error against frame 0's (m/s)."""
+        f, v = self.ref_features[self._k], self.env.unwrapped.data.qvel
+        d = self._x_rel() - float(f.pos[0, 0])
+        return d, math.hypot(float(v[0] - f.vel[0, 0]), float(v[1] - f.vel[0, 1]))
+
+    def approach_reward(self) -> float:
+        """The bounded approach reward (:func:`bench.ctorl.approach.approach_reward`) of the current state."""
+        f, q = self.ref_features[self._k], self.env.unwrapped.data.qpos[7:19]
+        pose = math.exp(-self.scales[self._k]["r_pose"] * float(np.sum((q - f.q[0]) ** 2)))
+        return approach_reward(*self.spot_error(), pose, self._stop)
+
+    def _hand_over(self) -> None:
+        """Start the clock if the robot is ready: at the start x (``run``), at the spot at rest (``stop``)."""
+        if self.params.approach == "run":
+            if self._reached_start():
+                self.clock = self.handover_phase()
+        elif at_spot(*self.spot_error(), self._stop):
+            self.clock = self.handover_phase()
+            if self.tracking_failed():  # trunk outside the ET bounds of the hand-over frame: not yet
+                self.clock = -1
+
     def _augment(self, obs: np.ndarray) -> np.ndarray:
         ref, f = self.ref, self.ref_features[self._k]
         phase = 0.0 if not self.started else min(self.clock, ref.last) / max(ref.last, 1)
@@ -220,8 +255,8 @@ class ImitationV2(CTOImitation):
         self.clock = -1
         if self.training and p.rsi and base.np_random.uniform() < p.rsi_prob:
             obs = self._reference_state_init(int(base.np_random.integers(0, self.ref.last)))
-        elif self._reached_start():
-            self.clock = self.handover_phase()
+        else:
+            self._hand_over()
         return self._augment(obs), {**info, **self._ref_info()}
 
     def step(self, action):
@@ -231,9 +266,9 @@ class ImitationV2(CTOImitation):
         obs, r_task, terminated, truncated, info = self.env.step(a)
         if self.started:
             self.clock += 1
-        elif self._reached_start():
-            self.clock = self.handover_phase()
-        failed = False
+        else:
+            self._hand_over()
+        failed, extra = False, {}
         if self.imitating:
             terms = self.imitation_terms()
             r_imi = sum(TERM_WEIGHTS[t] * v for t, v in terms.items())
@@ -243,8 +278,13 @@ class ImitationV2(CTOImitation):
             terms, r_imi, task = {t: 0.0 for t in TERMS}, 0.0, float(r_task)
         w = self.params.w_imi
         reward = w * r_imi + (1.0 - w) * task if self.training else float(r_task)
+        if self.params.approach == "stop" and not self.started:
+            r_app, passed = self.approach_reward(), passed_spot(self.spot_error()[0], self._stop)
+            failed = self.training and passed
+            reward = w * r_app + (1.0 - w) * task if self.training else reward
+            extra = {"r_approach": r_app, "passed_start": passed}
         info = {**info, "r_task": float(r_task), "r_imi": float(r_imi), **terms, **self._ref_info(),
-                "tracking_failed": failed}
+                "tracking_failed": failed, **extra}
         n = self.params.episode_after
         cut = self.training and n is not None and self.started and self.clock - self.ref.last >= n
         return self._augment(obs), float(reward), bool(terminated or failed), bool(truncated or cut), info
