@@ -142,3 +142,19 @@ def test_approach_hyperparameters_are_range_checked(hp, msg):
     ok = resolve_hyperparams("cto-rl", "LaikagoJumpUp-v1", overrides={"approach": "stop", "stop_tol": 0.05})
     validate(ok, get_env("LaikagoJumpUp-v1"))
     assert ok["approach"] == "stop" and ok["stop_tol"] == 0.05
+
+
+def test_committed_v2_manifests_rebuild_their_approach():
+    """The recipe pilot's manifest (before the option) rebuilds approach run; the stop pilot's rebuilds stop."""
+    import json
+
+    from bench.registry import get_algo, get_env
+
+    repo, entry = Path(__file__).parents[2], get_env("LaikagoJumpUp-v1")
+    for pilot, want in (("pilot-recipe", "run"), ("pilot-stopjump", "stop")):
+        man = repo / "results" / "cto-rl-v2" / pilot / "LaikagoJumpUp-v1" / "cto-rl" / "seed0" / "manifest.json"
+        hp = json.loads(man.read_text())["hyperparams"]
+        assert ("approach" in hp) is (want == "stop")
+        env = get_algo("cto-rl").wrap_env(entry.make(), hp, entry, training=False)
+        assert env.params.approach == want and env.params.residual and env.params.stop_tol == 0.1
+        env.close()

@@ -209,7 +209,7 @@ def test_residual_replays_the_reference_with_zero_policy_action(make_wrapped):
         assert info["r_imi"] == pytest.approx(1.0, abs=1e-12) and not term
 
 
-@pytest.mark.parametrize("hp", [{}, {"residual": True, "future": [2]}])
+@pytest.mark.parametrize("hp", [{}, {"residual": True, "future": [2]}, {"approach": "stop"}])
 def test_env_checkers(make_wrapped, hp):
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
