@@ -130,8 +130,17 @@ def test_no_committed_file_names_an_absolute_path_of_a_machine():
     assert not found, f"{len(found)} absolute paths, e.g.:\n" + "\n".join(found[:20])
 
 
+def _prefix(top: str) -> str:
+    """An absolute prefix such as a machine's scratch folder, assembled so this file names none."""
+    return "/" + top + "/"
+
+
 def test_the_absolute_path_check_sees_each_prefix():
-    for text in ("out /work/runs/x", "File \"/root/.pyenv/x.py\"", "--out=/tmp/r", "'/home/u/r'", "(/tmp/x)"):
+    # each prefix in the contexts records put it (built here, so this file names no machine path itself)
+    for top, shape in (("work", "out {}runs/x"), ("root", 'File "{}.pyenv/x.py"'), ("tmp", "--out={}r"),
+                       ("home", "'{}u/r'"), ("tmp", "({}x)")):
+        text = shape.format(_prefix(top))
         assert ABSOLUTE.search(text), text
-    for text in ("results/grid/work/x", "~/tmp/x", "a.b/tmp/x", "https://github.com/x/tmp/y", "$MAIN/results"):
+    work, tmp = _prefix("work"), _prefix("tmp")
+    for text in (f"results/grid{work}x", f"~{tmp}x", f"a.b{tmp}x", f"https://github.com/x{tmp}y", "$MAIN/results"):
         assert not ABSOLUTE.search(text), text
