@@ -26,10 +26,10 @@ import sys
 from importlib import metadata
 from typing import Any
 
+from bench.config import BACKENDS
 from bench.errors import UserError
 from bench.registry import ALGOS, AlgoEntry
 
-BACKENDS = ("sb3", "sbx")
 DEFAULT_BACKEND = "sb3"
 # the packages a backend's manifest records beside provenance.PACKAGES (SB3's are there already)
 BACKEND_PACKAGES = {"sb3": (), "sbx": ("sbx-rl", "jax", "jaxlib", "flax", "optax")}
@@ -41,13 +41,6 @@ _POLICY_KEYS = ("net_arch", "activation_fn", "log_std_init", "ortho_init")
 
 __all__ = ["BACKENDS", "DEFAULT_BACKEND", "check_backend", "check_hyperparams", "check_resume_backend", "class_path",
            "manifest_backend", "manifest_class", "model_class", "model_kwargs", "versions"]
-
-
-def add_argument(parser, default: str | None = DEFAULT_BACKEND) -> None:
-    """``--backend`` on ``bench train`` and ``bench grid`` (there None: the grid's own)."""
-    parser.add_argument("--backend", choices=BACKENDS, default=default,
-                        help="implementation: sb3 (default: the registry's SB3 / sb3-contrib class) or sbx (SBX, "
-                             "SB3 in JAX: sac, td3, tqc, crossq; needs `pip install sbx-rl`)")
 
 
 def check_backend(backend: str, algo: AlgoEntry | None = None) -> None:

@@ -10,10 +10,36 @@ DISK_ERRORS = {errno.ENOSPC: "No space left on device", errno.EDQUOT: "Disk quot
 class UserError(Exception):
     """Bad input from the user: printed as ``error: <message>`` with exit status 2.
 
-    The message must name what is wrong and how to fix it, on one line.
+    The message must name what is wrong and how to fix it, on one line.  Library code names a
+    setting by its own name (a :class:`bench.config.RunSpec` field, a function's parameter: ``timesteps
+    must be a positive integer``), never by a command's flag, and lists the names it uses in
+    ``settings``; ``bench`` prints such a message with each listed name (a whole word of it) replaced
+    by the command's flag for it (:meth:`shown`: ``--timesteps must be a positive integer``).
     """
 
     exit_status = 2
+
+    def __init__(self, message: str = "", *, settings: tuple[str, ...] | list[str] = ()):
+        super().__init__(message)
+        self.settings = tuple(settings)
+
+    def shown(self, flags: dict[str, str]) -> str:
+        """The message with each setting of :attr:`settings` that ``flags`` maps (name -> flag) shown
+        as its flag."""
+        return name_flags(str(self), {s: flags[s] for s in self.settings if s in flags})
+
+
+def name_flags(text: str, flags: dict[str, str]) -> str:
+    """``text`` with each whole-word occurrence of a name of ``flags`` replaced by its flag (never
+    inside a longer name, a flag, a path, a quoted value or code: ``'out'``, ``--out``, ``out/x`` and
+    a command in backquotes stay; the match is case-sensitive, so "TensorBoard" is not the setting
+    ``tensorboard``)."""
+    import re
+
+    if not flags:
+        return text
+    pattern = "|".join(re.escape(n) for n in sorted(flags, key=len, reverse=True))
+    return re.sub(rf"(?<![\w\-'./`\[])({pattern})(?![\w\-'/`\]])", lambda m: flags[m.group(1)], text)
 
 
 class CommandFailed(Exception):

@@ -155,8 +155,8 @@ class RunFolder:
 
     # ------------------------------------------------------------------ exists / resume / force
     def exists_error(self) -> UserError:
-        """The one message for a run folder that exists without --resume/--force: it says what
-        each of the two flags would do with this folder."""
+        """The one message for a run folder that exists without resume/force: it says what each of
+        the two settings would do with this folder."""
         status, m = "", None
         if self.has_manifest():
             try:
@@ -164,16 +164,17 @@ class RunFolder:
                 status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
             except ManifestError:
                 m, status = None, " (unreadable manifest)"
-        force = "--force to delete it and start again from step 0"
+        force = "force to delete it and start again from step 0"
         if m is None:
-            advice = f"pass {force} (--resume needs a readable manifest)"
+            advice = f"pass {force} (resume needs a readable manifest)"
         elif m.get("status") == "complete":
-            advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
+            advice = f"pass resume with a larger timesteps to extend it, or {force}"
         elif self.has_checkpoint():
-            advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
+            advice = f"pass resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
         else:
-            advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
-        return UserError(f"run folder '{self.path}' already exists{status}; {advice}")
+            advice = f"it has no checkpoint yet, so resume cannot continue it; pass {force}"
+        return UserError(f"run folder '{self.path}' already exists{status}; {advice}",
+                         settings=["resume", "force", "timesteps"])
 
     def check_new(self, resume: bool, force: bool) -> None:
         """Raise :meth:`exists_error` when a run is here and neither ``resume`` nor ``force`` says what to do."""

@@ -35,26 +35,16 @@ from typing import Any
 
 from typing import Callable
 
+from bench.config import TRACKERS
 from bench.errors import BenchWarning, UserError
 
 OnEval = Callable[[int, Any], Any]  # bench.callbacks.OnEval, without importing SB3 here
 
-__all__ = ["TRACKERS", "EXPERIMENT", "add_arguments", "check_tracking", "resolve_uri", "open_experiment",
+__all__ = ["TRACKERS", "EXPERIMENT", "check_tracking", "resolve_uri", "open_experiment",
            "MlflowTracker", "start_tracker"]
 
-TRACKERS = ("mlflow",)
 EXPERIMENT = "bench"
 _STATUS = {"complete": "FINISHED", "stopped": "FINISHED", "failed": "FAILED", "interrupted": "KILLED"}
-
-
-def add_arguments(parser) -> None:
-    """The tracking flags of a command that trains (``bench train``)."""
-    parser.add_argument("--track", choices=TRACKERS, default=None,
-                        help="log params, tags, evaluations and the manifest to an experiment tracker "
-                             "(mlflow: needs `pip install mlflow-skinny`, or -e .[mlflow])")
-    parser.add_argument("--tracking-uri", default=None, metavar="URI",
-                        help="--track's store: an MLflow URI (sqlite:///..., file:..., http://...) or a folder "
-                             "(an SQLite store in it); default <runs root>/mlruns")
 
 
 def check_tracking(spec) -> None:

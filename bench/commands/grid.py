@@ -18,9 +18,7 @@ ONE_OFF = ("envs", "algos", "seeds", "timesteps")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from bench.backend import add_argument as add_backend_argument
-    from bench.commands.flags import add_flag
-    from bench.track import add_arguments as add_tracking_arguments
+    from bench.commands.flags import add_flag, add_spec_flags
 
     p = sub.add_parser(
         "grid", help="train and evaluate an env x algo x seed grid (the main job)",
@@ -33,32 +31,33 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--envs", default=None, help="comma-separated env ids (a one-off grid, or override --grid's)")
     p.add_argument("--algos", default=None, help="comma-separated algorithms (override the grid's)")
     p.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 (override the grid's)")
-    p.add_argument("--timesteps", type=int, default=None, help="budget per run for every cell (override the grid's)")
-    p.add_argument("--preset", default=None, help="hyperparameter preset (override the grid's)")
-    add_backend_argument(p, default=None)
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="hyperparameter override applied to every algorithm that has the key")
+    # the flags of RunSpec fields (bench.config.RunSpec), each meaning the grid's setting for every cell
+    add_spec_flags(p, ["timesteps", "preset", "backend", "overrides"],
+                   defaults=dict.fromkeys(("timesteps", "preset", "backend")),
+                   default_help={"backend": "default: the grid's"},
+                   help={"timesteps": "budget per run for every cell (override the grid's)",
+                         "preset": "hyperparameter preset (override the grid's)",
+                         "overrides": "hyperparameter override applied to every algorithm that has the key"})
     p.add_argument("--episodes", type=int, default=None, help="test episodes per model (override the grid's)")
-    p.add_argument("--eval-freq", type=int, default=None, help="steps between evaluations (override the grid's)")
+    add_spec_flags(p, ["eval_freq"], help={"eval_freq": "steps between evaluations (override the grid's)"})
     p.add_argument("--workers", type=int, default=2, help="local engine: cells trained at a time (default 2)")
     p.add_argument("--engine", choices=("local", "ray"), default="local",
                    help="local (default: spawn processes on this machine) or ray (a Ray cluster)")
     p.add_argument("--address", default=None,
                    help="--engine ray: the cluster, auto (default) or ray://HOST:10001 or HOST:6379")
-    p.add_argument("--out", type=Path, default=None, help="run folders (default runs/grid/<grid>)")
+    add_spec_flags(p, ["out"], help={"out": "run folders (default runs/grid/<grid>)"})
     add_flag(p, "--report-dir", type=Path, default=None, metavar="DIR", help="tables (default <out>/tables)")
     p.add_argument("--retries", type=int, default=1, help="retries of a failed cell in one session (default 1)")
     p.add_argument("--status", action="store_true", help="print done / running / failed / left cells and exit")
     p.add_argument("--tables", action="store_true",
                    help="write the tables (to --report-dir) of the cells complete so far and exit; trains "
                         "nothing, safe while the grid runs")
-    p.add_argument("--resume", action="store_true",
-                   help="accepted for compatibility: the grid always resumes (complete cells are skipped)")
-    p.add_argument("--force", action="store_true", help="retrain every cell from scratch")
+    add_spec_flags(p, ["resume", "force"],
+                   help={"resume": "accepted for compatibility: the grid always resumes (complete cells are skipped)",
+                         "force": "retrain every cell from scratch"})
     p.add_argument("--allow-dirty", action="store_true",
                    help="run from a tree with uncommitted changes (the grid manifest is marked dirty)")
-    p.add_argument("--quiet", action="store_true", help="no progress and no per-cell lines")
-    add_tracking_arguments(p)
+    add_spec_flags(p, ["progress", "track", "tracking_uri"], help={"progress": "no progress and no per-cell lines"})
     p.set_defaults(func=run)
     return p
 

@@ -37,10 +37,14 @@ ENV in that storage.
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("tune", help="Optuna TPE hyperparameter study (distributed via PostgreSQL)",
                               description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", help="algorithm (see `bench list`)")
-    p.add_argument("--env", help="environment id")
+    from bench.commands.flags import add_spec_flags
+
+    # the flags of RunSpec fields (bench.config.RunSpec), each meaning that setting of every trial's runs
+    add_spec_flags(p, ["algo", "env"], defaults={"algo": None, "env": None},
+                   help={"algo": "algorithm (see `bench list`)", "env": "environment id"})
     p.add_argument("--trials", type=int, help="total number of COMPLETE+PRUNED trials the study should hold")
-    p.add_argument("--timesteps", type=int, help="training steps per trial (per seed)")
+    add_spec_flags(p, ["timesteps"], defaults={"timesteps": None},
+                   help={"timesteps": "training steps per trial (per seed)"})
     p.add_argument("--storage", default=None,
                    help="journal file path, or an RDB URL such as postgresql://user@127.0.0.1:5432/db "
                         "(default: <output root>/studies/bench.journal)")
@@ -51,26 +55,23 @@ def add_parser(subparsers) -> None:
     p.add_argument("--pruner", default="median", choices=["median", "halving", "none"],
                    help="median: MedianPruner(5 start-up trials, no pruning before 1/4 of the budget); "
                         "halving: SuccessiveHalvingPruner(min resource 1/9 of the budget, factor 3)")
-    p.add_argument("--seed", type=int, default=0,
-                   help="first training seed of every trial; also seeds the sampler (default 0)")
+    add_spec_flags(p, ["seed"], help={"seed": "first training seed of every trial; also seeds the sampler"})
     p.add_argument("--seeds-per-trial", type=int, default=1,
                    help="seeds trained per trial, in lockstep, each in its own process; their aggregate is "
                         "reported at each evaluation")
     p.add_argument("--aggregate", default="mean", choices=["mean", "iqm"], help="how seeds are aggregated")
     p.add_argument("--objective-window", type=int, default=3,
                    help="the objective averages this many last evaluations (default 3)")
-    p.add_argument("--preset", default="tuned", help="hyperparameter preset under the sampled values")
-    p.add_argument("--eval-freq", type=int, default=None,
-                   help="steps between evaluations; must divide --timesteps (default: timesteps / 10)")
-    p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default: the env's)")
+    add_spec_flags(p, ["preset", "eval_freq", "eval_episodes"],
+                   help={"preset": "hyperparameter preset under the sampled values",
+                         "eval_freq": "steps between evaluations; must divide {timesteps} (default: timesteps / 10)",
+                         "eval_episodes": "episodes per evaluation (default: the env's)"})
     p.add_argument("--space", type=Path, default=None,
                    help="YAML search space (a file, or a packaged space by name such as seed001_ppo) layered over the algorithm's studies/<search_space>.yaml (replace: true to start empty)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
-                   help="fix a hyperparameter in every trial (removes it from the space); repeatable")
-    p.add_argument("--out", type=Path, default=None,
-                   help="run folders go to <out>/<env>/<algo>/tune-<study>/trial<N>/seed<k> (default: "
-                        "<output root>/results); with --tables: the tables' folder (default: "
-                        "<output root>/tune/<env>)")
+    add_spec_flags(p, ["overrides", "out"], help={
+        "overrides": "fix a hyperparameter in every trial (removes it from the space); repeatable",
+        "out": "run folders go to <out>/<env>/<algo>/tune-<study>/trial<N>/seed<k> (default: <output root>/results); "
+               "with --tables: the tables' folder (default: <output root>/tune/<env>)"})
     p.add_argument("--report-dir", type=Path, default=None,
                    help="a study's report goes to <report-dir>/<study>/ (default: <output root>/tune)")
     p.add_argument("--report-only", action="store_true",
@@ -89,10 +90,7 @@ def add_parser(subparsers) -> None:
                    help="RDB storage: seconds between trial heartbeats; a trial is failed and retried "
                         "after 4 missed heartbeats (default 30)")
     p.add_argument("--keep-checkpoints", action="store_true", help="keep trials' checkpoints/ folders")
-    p.add_argument("--quiet", action="store_true", help="no line per finished trial")
-    from bench.track import add_arguments as add_tracking_arguments
-
-    add_tracking_arguments(p)
+    add_spec_flags(p, ["progress", "track", "tracking_uri"], help={"progress": "no line per finished trial"})
     p.set_defaults(func=run)
 
 

@@ -29,51 +29,61 @@ from bench.config.schema import (ACTIVATIONS, SUITE_KEYS, algo_schema, coerce_va
 from bench.config.sb3 import LinearSchedule, model_kwargs  # noqa: F401
 
 
+#: the implementations of an algorithm a run may use (bench.backend) and the experiment trackers (bench.track)
+BACKENDS = ("sb3", "sbx")
+TRACKERS = ("mlflow",)
+
+
+def _setting(help: str, default: Any = dataclasses.MISSING, *, factory: Any = dataclasses.MISSING,
+             **more: Any) -> Any:
+    """A :class:`RunSpec` field with its one-line documentation ``help`` (``{field}`` names another
+    field; ``bench train --help`` shows it as that field's flag) and optional ``choices``, ``metavar``
+    and ``help_off`` (what a switch that turns a default-True setting off says) in its metadata."""
+    return field(default=default, default_factory=factory, metadata={"help": help, **more})
+
+
 @dataclass
 class RunSpec:
-    """Everything that defines one training run (one env, one algo, one seed)."""
+    """Everything that defines one training run (one env, one algo, one seed).
 
-    env: str
-    """Environment id (suite entry or any registered Gymnasium id)."""
-    algo: str
-    """Algorithm name (see ``bench list``)."""
-    seed: int = 0
-    """Seed for the training env, the networks and the evaluation env (seed + 10000)."""
-    timesteps: int = 100_000
-    """Training budget in environment steps."""
-    preset: str = DEFAULT_PRESET
-    """Hyperparameter preset (a YAML file in bench/hyperparams)."""
-    hyperparams_file: Path | None = None
-    """YAML file of hyperparameters overriding the preset."""
-    overrides: dict[str, Any] = field(default_factory=dict)
-    """Hyperparameters overriding everything (``--set``)."""
-    out: Path = field(default_factory=lambda: default_results())
-    """Root folder; the run goes to <out>/<env>/<algo>/seed<k> (default: ``bench.io.output_root()/results``)."""
-    eval_freq: int | None = None
-    """Steps between evaluations (default: the env entry's; 0 disables)."""
-    eval_episodes: int | None = None
-    """Episodes per evaluation (default: the env entry's)."""
-    checkpoint_freq: int | None = None
-    """Steps between checkpoints (default: eval_freq, or 50000 when eval is off; 0: no step trigger)."""
-    checkpoint_minutes: float = 5.0
-    """Also checkpoint this often on the wall clock (0: no clock trigger), so an early kill is resumable."""
-    tensorboard: bool = False
-    """Let SB3's logger write TensorBoard event files into <run>/tensorboard."""
-    resume: bool = False
-    """Continue an interrupted run, or extend a finished one to a larger budget."""
-    force: bool = False
-    """Delete an existing run folder and start again."""
-    progress: bool = True
-    """Show a progress bar."""
-    torch_threads: int = 1
-    """torch intra-op threads for this run."""
-    track: str | None = None
-    """Experiment tracker (``mlflow``: params, tags, evaluations, manifest; see bench.track), or None."""
-    tracking_uri: str | None = None
-    """The tracker's store (default: an SQLite store in ``bench.io.output_root()/mlruns``)."""
-    backend: str = "sb3"
-    """Implementation of the algorithm: ``sb3`` (the registry entry's class) or ``sbx`` (SBX, SB3 in JAX;
-    see bench.backend)."""
+    Each field documents itself in ``metadata["help"]``; ``bench train`` builds its flags from these
+    fields (name, type, default, help: :func:`bench.commands.flags.add_spec_flags`), so a new field
+    gets its flag with no edit of the command."""
+
+    env: str = _setting("environment id (see `bench list`; any Gymnasium id works)")
+    algo: str = _setting("algorithm name (see `bench list`)")
+    seed: int = _setting("seed of the training env and the networks; the evaluation env gets seed + 10000", 0)
+    timesteps: int = _setting("training budget in environment steps", 100_000)
+    preset: str = _setting("hyperparameter preset (a YAML file in bench/hyperparams; see `bench list`)",
+                           DEFAULT_PRESET)
+    hyperparams_file: Path | None = _setting(
+        "YAML file of hyperparameters overriding the preset (e.g. a `bench tune` best file, or an rl-zoo3 "
+        "hyperparams/<algo>.yml: the env's entry)", None, metavar="FILE")
+    overrides: dict[str, Any] = _setting("override one hyperparameter (repeatable; it overrides the preset and "
+                                         "the file), e.g. {overrides} learning_rate=1e-3", factory=dict)
+    out: Path = _setting("root of the run folders: a run goes to <out>/<env>/<algo>/seed<k> (default "
+                         "$BENCH_HOME/results, or runs/results)", factory=lambda: default_results())
+    eval_freq: int | None = _setting("steps between evaluations (0: none; default per env)", None)
+    eval_episodes: int | None = _setting("episodes per evaluation (default per env)", None)
+    checkpoint_freq: int | None = _setting("steps between checkpoints (default: the evaluation frequency, or "
+                                           "50000 when evaluation is off; 0: only on the clock and at the end)",
+                                           None)
+    checkpoint_minutes: float = _setting("also checkpoint every this many minutes of wall clock (0: off), so an early "
+                                         "kill is resumable", 5.0)
+    tensorboard: bool = _setting("SB3 writes TensorBoard event files into <run>/tensorboard (needs "
+                                 "`pip install tensorboard`)", False)
+    resume: bool = _setting("continue an interrupted run, or extend a finished one to {timesteps}", False)
+    force: bool = _setting("delete an existing run folder and start again", False)
+    progress: bool = _setting("show a progress bar", True, help_off="no progress bar")
+    torch_threads: int = _setting("torch intra-op threads for a single run", 1)
+    track: str | None = _setting("log params, tags, evaluations and the manifest to an experiment tracker "
+                                 "(mlflow: needs `pip install mlflow-skinny`, or -e .[mlflow])",
+                                 None, choices=TRACKERS)
+    tracking_uri: str | None = _setting("{track}'s store: an MLflow URI (sqlite:///..., file:..., http://...) or "
+                                        "a folder (an SQLite store in it); default <runs root>/mlruns", None,
+                                        metavar="URI")
+    backend: str = _setting("implementation: sb3 (the registry's SB3 / sb3-contrib class) or sbx (SBX, SB3 in "
+                            "JAX: sac, td3, tqc, crossq; needs `pip install sbx-rl`)", "sb3", choices=BACKENDS)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
