@@ -54,8 +54,8 @@ def check_backend(backend: str, algo: AlgoEntry | None = None) -> None:
         import importlib.util
 
         if importlib.util.find_spec("sbx") is None:
-            raise UserError("--backend sbx needs the sbx-rl package (SB3 in JAX); install it with "
-                            "`pip install sbx-rl` (or `pip install -e .[sbx]`)")
+            raise UserError("backend sbx needs the sbx-rl package (SB3 in JAX); install it with "
+                            "`pip install sbx-rl` (or `pip install -e .[sbx]`)", settings=["backend"])
 
 
 def class_path(algo: AlgoEntry, backend: str) -> str:
@@ -65,7 +65,7 @@ def class_path(algo: AlgoEntry, backend: str) -> str:
     if backend not in algo.backends:
         having = [a.name for a in ALGOS.values() if backend in a.backends]
         raise UserError(f"algorithm '{algo.name}' has no {backend} implementation ({backend} backs "
-                        f"{', '.join(having)}); use --backend {DEFAULT_BACKEND} or one of those algorithms")
+                        f"{', '.join(having)}); use backend {DEFAULT_BACKEND} or one of those algorithms", settings=["backend"])
     return algo.backends[backend]
 
 
@@ -102,8 +102,8 @@ def manifest_class(manifest: dict[str, Any]):
 def check_resume_backend(old: dict[str, Any], backend: str, run_dir) -> None:
     """Raise :class:`UserError` when a run folder trained with another backend is resumed with this one."""
     if manifest_backend(old) != backend:
-        raise UserError(f"cannot resume '{run_dir}': it was trained with --backend {manifest_backend(old)}, "
-                        f"not {backend}; pass --backend {manifest_backend(old)} to continue it")
+        raise UserError(f"cannot resume '{run_dir}': it was trained with backend {manifest_backend(old)}, "
+                        f"not {backend}; pass backend {manifest_backend(old)} to continue it", settings=["backend"])
 
 
 def versions(backend: str) -> dict[str, str]:
@@ -136,18 +136,18 @@ def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
         if key in suite or key in takes or key not in schema or value == schema[key][1]:
             continue
         raise UserError(f"hyperparameter '{key}' ({value!r}, from {where.get(key, 'the spec')}) is not taken by "
-                        f"{name}; remove it or train with --backend {DEFAULT_BACKEND}")
+                        f"{name}; remove it or train with backend {DEFAULT_BACKEND}", settings=["backend"])
     aliases = getattr(cls, "policy_aliases", {})
     if hp.get("policy") not in aliases:
         raise UserError(f"policy '{hp.get('policy')}' is not one of {name}'s ({', '.join(aliases)}); set "
-                        f"policy to one of those or train with --backend {DEFAULT_BACKEND}")
+                        f"policy to one of those or train with backend {DEFAULT_BACKEND}", settings=["backend"])
     policy_takes = _init_params(aliases[hp["policy"]])
     asked = [k for k in _POLICY_KEYS if hp.get(k) is not None] + list(hp.get("policy_kwargs_extra") or {})
     for key in asked:
         if key not in policy_takes:
             raise UserError(f"policy kwarg '{key}' (from {where.get(key, where.get('policy_kwargs_extra', 'the spec'))}) "
                             f"is not taken by {name}'s {aliases[hp['policy']].__name__}; remove it or train with "
-                            f"--backend {DEFAULT_BACKEND}")
+                            f"backend {DEFAULT_BACKEND}", settings=["backend"])
 
 
 def model_kwargs(algo: AlgoEntry, hp: dict[str, Any], backend: str, action_dim: int | None = None) -> dict[str, Any]:

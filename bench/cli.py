@@ -18,7 +18,7 @@ import sys
 import warnings
 
 from bench import __version__
-from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line
+from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line, parser_flags
 from bench.signals import terminate_as_interrupt
 
 COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion", "export")
@@ -63,15 +63,6 @@ def check_budgets(args) -> None:
         check_budget(dest, value)
 
 
-def setting_flags(command: argparse.ArgumentParser) -> dict[str, str]:
-    """How ``command`` spells each setting a library error may name: the destination of each of its
-    options (``eval_freq`` -> ``--eval-freq``) and the RunSpec fields of its flags
-    (``torch_threads`` -> ``--threads``: :func:`bench.commands.flags.add_spec_flags`)."""
-    flags = {a.dest: a.option_strings[0] for a in command._actions
-             if a.option_strings and a.help != argparse.SUPPRESS and a.dest != "help"}
-    return {**flags, **getattr(command, "setting_flags", {})}
-
-
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
     """BenchWarning as one ``warning: ...`` line on stderr; every other warning as Python shows it."""
     if issubclass(category, BenchWarning):
@@ -99,8 +90,7 @@ def _run(argv: list[str] | None) -> int:
         check_budgets(args)
         return int(args.func(args) or 0)
     except (UserError, CommandFailed) as exc:
-        shown = exc.shown(setting_flags(parser.commands[args.command])) if isinstance(exc, UserError) else exc
-        print(f"error: {shown}", file=sys.stderr)
+        print(f"error: {exc.shown(parser_flags(parser.commands[args.command]))}", file=sys.stderr)
         return exc.exit_status
     except OSError as exc:
         line = disk_error_line(exc)

@@ -7,7 +7,20 @@ DISK_ERRORS = {errno.ENOSPC: "No space left on device", errno.EDQUOT: "Disk quot
                errno.EROFS: "Read-only file system"}
 
 
-class UserError(Exception):
+class _NamesSettings(Exception):
+    """An error whose message may name settings (:attr:`settings`) that a command shows as flags."""
+
+    def __init__(self, message: str = "", *, settings: tuple[str, ...] | list[str] = ()):
+        super().__init__(message)
+        self.settings = tuple(settings)
+
+    def shown(self, flags: dict[str, str]) -> str:
+        """The message with each setting of :attr:`settings` that ``flags`` maps (name -> flag) shown
+        as its flag."""
+        return name_flags(str(self), {s: flags[s] for s in self.settings if s in flags})
+
+
+class UserError(_NamesSettings):
     """Bad input from the user: printed as ``error: <message>`` with exit status 2.
 
     The message must name what is wrong and how to fix it, on one line.  Library code names a
@@ -19,14 +32,30 @@ class UserError(Exception):
 
     exit_status = 2
 
-    def __init__(self, message: str = "", *, settings: tuple[str, ...] | list[str] = ()):
-        super().__init__(message)
-        self.settings = tuple(settings)
 
-    def shown(self, flags: dict[str, str]) -> str:
-        """The message with each setting of :attr:`settings` that ``flags`` maps (name -> flag) shown
-        as its flag."""
-        return name_flags(str(self), {s: flags[s] for s in self.settings if s in flags})
+class CommandFailed(_NamesSettings):
+    """A command that could not finish for a reason outside the user's input (e.g. a worker
+    killed from outside): printed as ``error: <message>`` with exit status 1; its ``settings`` as
+    :class:`UserError`'s."""
+
+    exit_status = 1
+
+
+class BenchWarning(UserWarning):
+    """Something the user should know that does not stop the command (e.g. a budget
+    that ends before learning starts); ``bench`` prints it as one ``warning:`` line."""
+
+
+def parser_flags(parser) -> dict[str, str]:
+    """How an argparse ``parser`` spells each setting a library error may name: the destination of
+    each of its visible options (``eval_freq`` -> ``--eval-freq``), and its ``setting_flags`` where
+    it has them (RunSpec fields: ``torch_threads`` -> ``--threads``, see
+    :func:`bench.commands.flags.add_spec_flags`)."""
+    import argparse
+
+    flags = {a.dest: a.option_strings[0] for a in parser._actions
+             if a.option_strings and a.help != argparse.SUPPRESS and a.dest != "help"}
+    return {**flags, **getattr(parser, "setting_flags", {})}
 
 
 def name_flags(text: str, flags: dict[str, str]) -> str:
@@ -40,18 +69,6 @@ def name_flags(text: str, flags: dict[str, str]) -> str:
         return text
     pattern = "|".join(re.escape(n) for n in sorted(flags, key=len, reverse=True))
     return re.sub(rf"(?<![\w\-'./`\[])({pattern})(?![\w\-'/`\]])", lambda m: flags[m.group(1)], text)
-
-
-class CommandFailed(Exception):
-    """A command that could not finish for a reason outside the user's input (e.g. a worker
-    killed from outside): printed as ``error: <message>`` with exit status 1."""
-
-    exit_status = 1
-
-
-class BenchWarning(UserWarning):
-    """Something the user should know that does not stop the command (e.g. a budget
-    that ends before learning starts); ``bench`` prints it as one ``warning:`` line."""
 
 
 def disk_error_line(exc: BaseException) -> str | None:

@@ -85,7 +85,7 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
         raise ValueError(f"{MANIFEST} hyperparams is not a mapping ({type(hp).__name__})")
     if manifest.get("status") not in COUNTED_STATUSES:
         raise ValueError(f"run status is '{manifest.get('status')}' (not {' or '.join(COUNTED_STATUSES)}); "
-                         f"finish it with bench train --resume")
+                         f"finish it with `bench train --resume`")
     for lookup, key in ((get_env, "env"), (get_algo, "algo")):
         try:
             lookup(str(manifest[key]))
@@ -267,14 +267,14 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     below 1) raises :class:`UserError` before anything is written.
     """
     if episodes <= 0:
-        raise UserError(f"--episodes must be positive, got {episodes}")
+        raise UserError(f"episodes must be positive, got {episodes}", settings=["episodes"])
     if workers < 1:
-        raise UserError(f"--workers must be at least 1, got {workers}")
+        raise UserError(f"workers must be at least 1, got {workers}", settings=["workers"])
     swept = parse_sweep(sweep)
     run_dirs = find_runs(runs)
     if not run_dirs:
-        raise UserError(f"no run folders (no {MANIFEST}) under '{runs}'; point --runs at the folder "
-                        f"`bench train --out` wrote")
+        raise UserError(f"no run folders (no {MANIFEST}) under '{runs}'; point runs at the folder "
+                        f"`bench train --out` wrote", settings=["runs"])
     envs_of = {}
     for d in run_dirs:
         try:

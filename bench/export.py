@@ -167,12 +167,12 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     if manifest.get("status") not in COUNTED_STATUSES or not (run_dir / "model.zip").is_file():
         raise UserError(f"run '{run_dir}' is not finished (status {manifest.get('status')}, "
                         f"model.zip {'present' if (run_dir / 'model.zip').is_file() else 'missing'}); "
-                        f"finish it with bench train --resume first")
+                        f"finish it with `bench train --resume` first")
     hp = manifest.get("hyperparams") or {}
     if hp.get("normalize") and not (run_dir / "vecnormalize.pkl").is_file():
         raise UserError(f"run '{run_dir}' normalised observations but has no vecnormalize.pkl; it cannot be played")
     if exp_id < 1:
-        raise UserError(f"--exp-id must be >= 1 (rl-zoo3's <env>_<id> folders), got {exp_id}")
+        raise UserError(f"exp_id must be >= 1 (rl-zoo3's <env>_<id> folders), got {exp_id}", settings=["exp_id"])
     algo, env = zoo_algo(manifest["algo"]), manifest["env"]
     config = zoo_config(manifest)
     args = _zoo_args(manifest, algo, dict(get_env(env).make_kwargs or {}))
@@ -180,7 +180,7 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     parent = out / algo
     target = parent / f"{env}_{exp_id}"
     if target.exists():
-        raise UserError(f"'{target}' already exists; pass another --exp-id or --out, or remove it")
+        raise UserError(f"'{target}' already exists; pass another exp_id or out, or remove it", settings=["exp_id", "out"])
     ensure_writable_dir(parent)
     with exclusive(parent / ".bench.lock", str(parent)):
         stage = parent / f".{target.name}.new-{os.getpid()}"
@@ -197,7 +197,7 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
                 if (run_dir / name).is_file():
                     shutil.copyfile(run_dir / name, stage / name)
             if target.exists():
-                raise UserError(f"'{target}' appeared while exporting; pass another --exp-id or --out")
+                raise UserError(f"'{target}' appeared while exporting; pass another exp_id or out", settings=["exp_id", "out"])
             os.replace(stage, target)
         finally:
             shutil.rmtree(stage, ignore_errors=True)

@@ -62,11 +62,11 @@ def _json_default(obj: Any) -> Any:
     return repr(obj)
 
 
-def ensure_writable_dir(folder: Path | str, flag: str = "--out") -> None:
+def ensure_writable_dir(folder: Path | str, setting: str = "out") -> None:
     """Create ``folder`` (and parents) and check a file can be written there.
 
-    Raises :class:`bench.errors.UserError` naming ``flag`` when it cannot; a full disk's OSError
-    (ENOSPC, EDQUOT) as it is.
+    Raises :class:`bench.errors.UserError` naming the ``setting`` that gave the folder when it
+    cannot (a command shows its flag); a full disk's OSError (ENOSPC, EDQUOT) as it is.
     """
     from bench.errors import UserError
 
@@ -80,7 +80,7 @@ def ensure_writable_dir(folder: Path | str, flag: str = "--out") -> None:
         if exc.errno in (errno.ENOSPC, errno.EDQUOT):
             raise  # a full disk is no bad input: bench.cli's one line, exit 1 (bench.errors.disk_error_line)
         raise UserError(f"cannot write to output folder '{folder}' ({exc.strerror or exc}); "
-                        f"choose a writable {flag}") from None
+                        f"choose a writable {setting}", settings=[setting]) from None
 
 
 def output_root() -> Path:

@@ -83,8 +83,9 @@ def pid_alive(pid) -> bool:
 
 
 @contextmanager
-def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None]:
-    """Hold the lock file ``lock`` for the block; ``what`` names the folder in the messages.
+def exclusive(lock: Path | str, what: str, setting: str = "out") -> Iterator[None]:
+    """Hold the lock file ``lock`` for the block; ``what`` names the folder in the messages, ``setting``
+    the setting that chose it (a command shows its flag).
 
     Raises :class:`UserError` at once when another live process holds it.  Creates the lock's
     folder if needed (the caller removes what it created when it fails later).
@@ -96,7 +97,7 @@ def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None
         lock.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"cannot write to output folder '{lock.parent}' ({exc.strerror or exc}); "
-                        f"choose a writable {flag}") from None
+                        f"choose a writable {setting}", settings=[setting]) from None
     flock = FileLock(str(lock), timeout=0, thread_local=False)
     try:
         flock.acquire()
@@ -105,7 +106,7 @@ def exclusive(lock: Path | str, what: str, flag: str = "--out") -> Iterator[None
                         f"wait for it to finish or stop it, then run this again") from None
     except OSError as exc:
         raise UserError(f"cannot write to output folder '{lock.parent}' (locking it: {exc.strerror or exc}); "
-                        f"choose a writable {flag}") from None
+                        f"choose a writable {setting}", settings=[setting]) from None
     try:
         stale = holder_of(lock)
         here = socket.gethostname()

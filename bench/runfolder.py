@@ -204,11 +204,11 @@ def find_runs(root: Path) -> list[Path]:
     pointing ``--runs`` inside."""
     root = Path(root)
     if not root.exists():
-        raise UserError(f"--runs folder '{root}' does not exist; point it at a folder of run folders "
-                        f"(e.g. results/)")
+        raise UserError(f"runs folder '{root}' does not exist; point it at a folder of run folders "
+                        f"(e.g. results/)", settings=["runs"])
     if not root.is_dir():
-        raise UserError(f"--runs '{root}' is a file, not a folder; point it at a folder of run folders "
-                        f"(e.g. results/)")
+        raise UserError(f"runs '{root}' is a file, not a folder; point it at a folder of run folders "
+                        f"(e.g. results/)", settings=["runs"])
     if RunFolder(root).has_manifest():
         return [root]
     return sorted(p.parent for p in root.rglob(MANIFEST)

@@ -14,8 +14,8 @@ MAX_SWEEP_VALUES = 1000
 
 
 def _sweep_error(text: str, why: str = "") -> UserError:
-    return UserError(f"--sweep must look like height=0:0.4:0.05 (start:stop:step, stop included) or "
-                     f"height=0.1,0.2{why}, got '{text}'")
+    return UserError(f"sweep must look like height=0:0.4:0.05 (start:stop:step, stop included) or "
+                     f"height=0.1,0.2{why}, got '{text}'", settings=["sweep"])
 
 
 def parse_sweep(text: str | None) -> tuple[str, list[float]] | None:
@@ -37,16 +37,16 @@ def parse_sweep(text: str | None) -> tuple[str, list[float]] | None:
                 raise ValueError
             count = math.floor((hi - lo) / step + 1e-9) + 1
             if count > MAX_SWEEP_VALUES:
-                raise UserError(f"--sweep '{text}' has {count} values (more than {MAX_SWEEP_VALUES}); "
-                                f"use a larger step")
+                raise UserError(f"sweep '{text}' has {count} values (more than {MAX_SWEEP_VALUES}); "
+                                f"use a larger step", settings=["sweep"])
             values = [round(lo + k * step, 10) for k in range(count)]
         else:
             values = [float(v) for v in spec.split(",")]
             if not all(math.isfinite(v) for v in values):
                 raise _sweep_error(text, " with finite numbers")
             if len(values) > MAX_SWEEP_VALUES:
-                raise UserError(f"--sweep '{text}' has {len(values)} values (more than {MAX_SWEEP_VALUES}); "
-                                f"sweep fewer")
+                raise UserError(f"sweep '{text}' has {len(values)} values (more than {MAX_SWEEP_VALUES}); "
+                                f"sweep fewer", settings=["sweep"])
     except ValueError:
         raise _sweep_error(text) from None
     return name.strip(), values
@@ -76,10 +76,10 @@ def check_sweep(swept: tuple[str, list[float]], env_ids) -> dict[str, str]:
         lo, hi = entry.task_params[param]
         bad = [v for v in values if not lo <= v <= hi]
         if bad:
-            raise UserError(f"--sweep {param}: {bad[0]:g} is outside {env_id}'s range [{lo:g}, {hi:g}]; "
-                            f"sweep values within it")
+            raise UserError(f"sweep {param}: {bad[0]:g} is outside {env_id}'s range [{lo:g}, {hi:g}]; "
+                            f"sweep values within it", settings=["sweep"])
         with_param.append(env_id)
     if not with_param and lacking:
-        raise UserError(f"--sweep {param}: {next(iter(lacking.values()))}; sweep one of its task parameters "
-                        f"(see bench/registry.py ENVS)")
+        raise UserError(f"sweep {param}: {next(iter(lacking.values()))}; sweep one of its task parameters "
+                        f"(see bench/registry.py ENVS)", settings=["sweep"])
     return lacking

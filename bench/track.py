@@ -50,23 +50,23 @@ _STATUS = {"complete": "FINISHED", "stopped": "FINISHED", "failed": "FAILED", "i
 def check_tracking(spec) -> None:
     """UserError (before anything is written) when ``spec.track`` cannot work."""
     if spec.tracking_uri is not None and spec.track is None:
-        raise UserError("--tracking-uri needs --track mlflow; add --track mlflow or leave --tracking-uri out")
+        raise UserError("tracking_uri needs track mlflow; add track mlflow or leave tracking_uri out", settings=["tracking_uri", "track"])
     if spec.track is None:
         return
     if spec.track not in TRACKERS:
-        raise UserError(f"--track {spec.track!r} is not a tracker the suite has; use --track {' or '.join(TRACKERS)}")
+        raise UserError(f"track {spec.track!r} is not a tracker the suite has; use track {' or '.join(TRACKERS)}", settings=["track"])
     import importlib.util
 
     if importlib.util.find_spec("mlflow") is None:
-        raise UserError("--track mlflow needs MLflow; install it with `pip install mlflow-skinny` "
-                        "(or `pip install -e .[mlflow]`)")
+        raise UserError("track mlflow needs MLflow; install it with `pip install mlflow-skinny` "
+                        "(or `pip install -e .[mlflow]`)", settings=["track"])
     uri = resolve_uri(spec.tracking_uri)[0]
     if uri not in _PREPARED:  # the store made once, by the driver, before any worker writes to it
         try:
             open_experiment(spec.tracking_uri)
         except Exception as exc:  # noqa: BLE001 - MLflow's own errors for a store it cannot open
-            raise UserError(f"--tracking-uri {uri}: MLflow cannot open this store ({type(exc).__name__}: "
-                            f"{' '.join(str(exc).split())[:200]}); pass another URI or folder") from None
+            raise UserError(f"tracking_uri {uri}: MLflow cannot open this store ({type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())[:200]}); pass another URI or folder", settings=["tracking_uri"]) from None
         _PREPARED.add(uri)
 
 
@@ -100,7 +100,7 @@ def resolve_uri(uri: str | None) -> tuple[str, str | None]:
         return uri, None
     folder = folder.resolve()
     if folder.exists() and not folder.is_dir():
-        raise UserError(f"--tracking-uri '{uri}' is a file, not a folder; pass a folder or an MLflow URI")
+        raise UserError(f"tracking_uri '{uri}' is a file, not a folder; pass a folder or an MLflow URI", settings=["tracking_uri"])
     return f"sqlite:///{folder / 'mlflow.db'}", (folder / "artifacts").as_uri()
 
 

@@ -89,8 +89,8 @@ def train(spec: RunSpec, *, run_dir: Path | None = None, on_eval: OnEval | None 
             if exc.errno != errno.ENOSPC:
                 raise
             raise CommandFailed(f"no space left on the device of '{run_dir}' (writing {exc.filename or 'a file'}); "
-                            f"its manifest says failed at its last checkpoint: free some space and pass --resume "
-                            f"to continue it") from None
+                            f"its manifest says failed at its last checkpoint: free some space and pass resume "
+                            f"to continue it", settings=["resume"]) from None
         finally:
             if not run_dir.exists():  # nothing trained (a failed build): leave no folder behind
                 discard(lock)
@@ -363,7 +363,7 @@ def _checkpoint_file(run_dir: Path, path: Path, active: bool = True) -> Iterator
             raise
         raise UserError(f"cannot resume '{run_dir}': its checkpoint {path.relative_to(run_dir)} does not load "
                         f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]}), so the checkpoint is corrupt; "
-                        f"pass --force instead of --resume to start the run again from step 0") from None
+                        f"pass force instead of resume to start the run again from step 0", settings=["force", "resume"]) from None
 
 
 def _tensorboard_dir(run_dir: Path) -> str:

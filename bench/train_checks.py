@@ -39,12 +39,12 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
         return None, False
     folder.check_new(spec.resume, spec.force)
     if not folder.has_manifest():
-        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use --force to start it again")
+        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use force to start it again", settings=["force"])
     try:
         old = folder.read_manifest()
     except ManifestError as exc:
         raise UserError(f"cannot resume: {folder.manifest_path} is unreadable "
-                        f"({exc.cause or 'not a JSON object'}); use --force") from None
+                        f"({exc.cause or 'not a JSON object'}); use force", settings=["force"]) from None
     return old, _check_resumable(old, spec, algo, hp, run_dir)
 
 
@@ -62,18 +62,18 @@ def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: di
         k = changed[0]
         raise UserError(f"cannot resume '{run_dir}': hyperparameter '{k}' was "
                         f"{old_hp.get(k)!r}, now {hp.get(k)!r}; resume with the same "
-                        f"settings or use --force")
+                        f"settings or use force", settings=["force"])
     target = rounded_budget(algo, hp, spec.timesteps)
     done = int(old.get("steps_done") or 0)
     if old.get("status") == "complete" and spec.timesteps <= done <= target:
         return True
     if done > target:
         raise UserError(f"cannot resume '{run_dir}' to {spec.timesteps} steps: it already has "
-                        f"{done}; pass --timesteps >= {done}")
+                        f"{done}; pass timesteps >= {done}", settings=["timesteps"])
     if not RunFolder(run_dir).has_checkpoint():
         raise UserError(f"cannot resume '{run_dir}': it stopped ({old.get('status')}) at {done} steps before "
                         f"its first checkpoint (taken every {old.get('checkpoint_freq')} steps and every "
-                        f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0")
+                        f"{old.get('checkpoint_minutes', '?')} min); force starts it again from step 0", settings=["force"])
     return False
 
 

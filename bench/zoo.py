@@ -146,7 +146,8 @@ def select_entry(data: dict[str, Any], env: str, path: Path) -> tuple[str, dict[
         return "default", data["default"], f"no {env} entry; took the file's 'default' entry, as rl-zoo3 does"
     ids = sorted(k for k in data if isinstance(k, str) and isinstance(data[k], dict))
     raise UserError(f"rl-zoo3 file '{path}' has no entry for {env} (nor another version of it, nor 'default'); "
-                    f"it has {', '.join(ids[:12])}{' ...' if len(ids) > 12 else ''}: pick another --env or file")
+                    f"it has {', '.join(ids[:12])}{' ...' if len(ids) > 12 else ''}: pick another env or file",
+                    settings=["env"])
 
 
 def to_suite(entry: dict[str, Any], algo: str, where: str, schema: Collection[str],
@@ -268,7 +269,8 @@ def zoo_layer(path: Path, algo: str, env: str, schema: Collection[str],
         return None
     stem = zoo_algo_name(Path(path).stem)
     if stem in ALGOS and stem != algo:
-        raise UserError(f"'{path}' is rl-zoo3's file for {stem}, not {algo}; pass --algo {stem} or {algo}'s file")
+        raise UserError(f"'{path}' is rl-zoo3's file for {stem}, not {algo}; pass algo {stem} or {algo}'s file",
+                        settings=["algo"])
     from bench.paths import shown_path
 
     name, entry, note = select_entry(data, env, Path(path))
@@ -297,6 +299,6 @@ def default_budget(path: Path | None, env: str) -> int:
         if isinstance(steps, (int, float)) and not isinstance(steps, bool) and steps >= 1:
             _note(f"note: budget {int(steps)} steps: n_timesteps of {path} entry {name}")
             return int(steps)
-        raise UserError(f"{path} entry {name} has no n_timesteps; pass --timesteps")
-    raise UserError("--timesteps is required (it may be left out only with --hyperparams naming an rl-zoo3 file "
-                    "whose entry has n_timesteps); pass e.g. --timesteps 100000")
+        raise UserError(f"{path} entry {name} has no n_timesteps; pass timesteps", settings=["timesteps"])
+    raise UserError("timesteps is required (it may be left out only with hyperparams_file naming an rl-zoo3 file "
+                    "whose entry has n_timesteps); pass e.g. timesteps 100000", settings=["timesteps", "hyperparams_file"])

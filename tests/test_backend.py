@@ -70,7 +70,7 @@ def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path,
     assert json.loads((cut / "manifest.json").read_text())["checkpoint_steps"] == 256
     assert type(sbx.SAC.load(str(cut / "checkpoints/model.zip"), device="cpu")) is sbx.SAC
     assert (cut / "checkpoints/replay_buffer.npz").is_file()  # SBX keeps SB3's replay buffer: resumed with it
-    with pytest.raises(UserError, match="trained with --backend sbx, not sb3; pass --backend sbx to continue it"):
+    with pytest.raises(UserError, match="trained with backend sbx, not sb3; pass backend sbx to continue it"):
         train(_spec(tmp_path / "b", resume=True, backend="sb3"))
     resumed = train(_spec(tmp_path / "b", resume=True))
     assert (resumed.manifest["status"], resumed.manifest["steps_done"]) == ("complete", m["steps_done"])
@@ -145,7 +145,7 @@ def test_a_grid_cell_trained_with_another_backend_is_refused_not_skipped(tmp_pat
     manifest = {"status": "complete", "steps_done": 64, "timesteps": 64, "hyperparams": hp}  # no backend: sb3
     (cell / "manifest.json").write_text(json.dumps(manifest, default=str))
     assert [c.action for c in plan(from_dict(data, name="t"), tmp_path)] == ["evaluate"]
-    with pytest.raises(UserError, match=r"cell '.*seed0' was trained with --backend sb3, the grid now gives sbx; "
-                                        r"use another --out, or --force to retrain the grid"):
+    with pytest.raises(UserError, match=r"cell '.*seed0' was trained with backend sb3, the grid now gives sbx; "
+                                        r"use another out, or force to retrain the grid"):
         plan(sbx_grid, tmp_path)
     assert [c.action for c in plan(sbx_grid, tmp_path, force=True)] == ["train"]

@@ -79,7 +79,7 @@ def test_the_budget_limits_are_a_table_and_their_edge_is_allowed():
     assert BUDGET_LIMITS["timesteps"] == MAX_STEPS == 10**12
     check_budget("timesteps", MAX_STEPS)  # the limit itself is allowed
     check_budget("seed", 10**30)  # not a budget: left to the command
-    with pytest.raises(UserError, match="--final-timesteps 1000000000001 is past"):
+    with pytest.raises(UserError, match="final_timesteps 1000000000001 is past"):
         check_budget("final_timesteps", MAX_STEPS + 1)
 
 

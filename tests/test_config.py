@@ -98,7 +98,7 @@ def test_set_values_are_yaml_and_coerced():
     assert over == {"learning_rate": "3e-4", "net_arch": [32, 32], "ent_coef": "auto", "normalize": True}
     hp = resolve_hyperparams("sac", "Hopper-v5", overrides=over | {"learning_rate": "3e-4"})
     assert hp["learning_rate"] == pytest.approx(3e-4) and hp["ent_coef"] == "auto" and hp["net_arch"] == [32, 32]
-    with pytest.raises(UserError, match="--set expects key=value"):
+    with pytest.raises(UserError, match="overrides expects key=value"):
         parse_set(["learning_rate"])
 
 

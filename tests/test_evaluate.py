@@ -65,7 +65,7 @@ def test_sweep_success_by_parameter(toy_runs, toy_entry):
 def test_parse_sweep():
     assert parse_sweep("height=0:0.4:0.05") == ("height", [round(0.05 * k, 10) for k in range(9)])
     assert parse_sweep("x=1,2.5") == ("x", [1.0, 2.5])
-    with pytest.raises(UserError, match="--sweep must look like height=0:0.4:0.05"):
+    with pytest.raises(UserError, match="sweep must look like height=0:0.4:0.05"):
         parse_sweep("height=0:0.4")
 
 
@@ -76,9 +76,9 @@ def test_sweeping_a_parameter_no_env_has_is_an_error_before_anything(tmp_path, p
 
 
 def test_missing_runs_folder_is_an_error(tmp_path):
-    with pytest.raises(UserError, match="--runs folder .* does not exist"):
+    with pytest.raises(UserError, match="runs folder .* does not exist"):
         evaluate_runs(tmp_path / "nope", episodes=2, out=tmp_path / "rep")
-    with pytest.raises(UserError, match="--episodes must be positive"):
+    with pytest.raises(UserError, match="episodes must be positive"):
         evaluate_runs(tmp_path, episodes=0, out=tmp_path / "rep")
 
 
@@ -225,7 +225,7 @@ def test_workers_give_the_same_episodes_and_one_line_per_run(tmp_path, pendulum_
     assert len(lines1) == len(lines2) == 2 and all(l.startswith("evaluated ") for l in lines2)
     evaluate_runs(pendulum_runs, episodes=1, out=tmp_path / "c", progress=False, workers=2)
     assert capsys.readouterr().out == ""
-    with pytest.raises(UserError, match="--workers must be at least 1"):
+    with pytest.raises(UserError, match="workers must be at least 1"):
         evaluate_runs(pendulum_runs, episodes=1, out=tmp_path / "d", workers=0)
 
 

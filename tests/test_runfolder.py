@@ -102,26 +102,26 @@ def test_state_without_a_manifest_left_or_failed(tmp_path):
 
 
 def test_exists_error_says_what_each_flag_would_do(tmp_path):
-    force = "--force to delete it and start again from step 0"
+    force = "force to delete it and start again from step 0"
     rd = _manifest(tmp_path, {"status": "complete", "steps_done": 512, "timesteps": 512})
     assert str(RunFolder(rd).exists_error()) == (
-        f"run folder '{rd}' already exists (status complete, 512/512 steps); pass --resume with a larger "
-        f"--timesteps to extend it, or {force}")
+        f"run folder '{rd}' already exists (status complete, 512/512 steps); pass resume with a larger "
+        f"timesteps to extend it, or {force}")
     rd = _manifest(tmp_path, {"status": "interrupted", "steps_done": 256, "timesteps": 512, "checkpoint_steps": 256},
                    "ck")
     (rd / "checkpoints").mkdir()
     (rd / "checkpoints" / "model.zip").write_bytes(b"zip")
     assert str(RunFolder(rd).exists_error()) == (
-        f"run folder '{rd}' already exists (status interrupted, 256/512 steps); pass --resume to continue it "
+        f"run folder '{rd}' already exists (status interrupted, 256/512 steps); pass resume to continue it "
         f"from its checkpoint at 256 steps, or {force}")
     rd = _manifest(tmp_path, {"status": "running", "steps_done": 0, "timesteps": 512}, "early")
     assert str(RunFolder(rd).exists_error()) == (
         f"run folder '{rd}' already exists (status running, 0/512 steps); it has no checkpoint yet, so "
-        f"--resume cannot continue it; pass {force}")
+        f"resume cannot continue it; pass {force}")
     for name, text in (("trunc", "{"), ("list", "[]")):
         rd = _manifest(tmp_path, text, name)
         assert str(RunFolder(rd).exists_error()) == (
-            f"run folder '{rd}' already exists (unreadable manifest); pass {force} (--resume needs a readable "
+            f"run folder '{rd}' already exists (unreadable manifest); pass {force} (resume needs a readable "
             f"manifest)")
 
 
@@ -162,7 +162,7 @@ def test_the_callers_keep_their_wording_for_a_bad_manifest(tmp_path):
     for rd, why in ((trunc, "Expecting value: line 1 column 12 (char 11)"), (lst, "not a JSON object")):
         with pytest.raises(UserError) as exc:
             _prepare_run_dir(rd, spec, get_algo("ppo"), {})
-        assert str(exc.value) == f"cannot resume: {rd / 'manifest.json'} is unreadable ({why}); use --force"
+        assert str(exc.value) == f"cannot resume: {rd / 'manifest.json'} is unreadable ({why}); use force"
 
 
 def _tree(root: Path) -> None:
@@ -178,7 +178,7 @@ def test_find_runs_folders_with_a_manifest_outside_checkpoints_and_tuning(tmp_pa
     assert find_runs(tmp_path) == [tmp_path / "E/ppo/seed0", tmp_path / "F/sac/seed4"]
     assert find_runs(tmp_path / "E/ppo/seed0") == [tmp_path / "E/ppo/seed0"]
     assert find_runs(tmp_path / "E/ppo/tune-s") == [tmp_path / "E/ppo/tune-s/trial0/seed0"]
-    with pytest.raises(UserError, match=r"^--runs folder '.*nope' does not exist; point it at a folder of run"):
+    with pytest.raises(UserError, match=r"^runs folder '.*nope' does not exist; point it at a folder of run"):
         find_runs(tmp_path / "nope")
 
 

@@ -54,8 +54,8 @@ def test_run_folder_contents(tmp_path):
 
 def test_existing_folder_needs_resume_or_force(tmp_path):
     train(_spec(tmp_path, eval_freq=0))
-    with pytest.raises(UserError, match=r"already exists \(status complete, 512/512 steps\); pass --resume with a "
-                                        r"larger --timesteps to extend it, or --force to delete it and start again"):
+    with pytest.raises(UserError, match=r"already exists \(status complete, 512/512 steps\); pass resume with a "
+                                        r"larger timesteps to extend it, or force to delete it and start again"):
         train(_spec(tmp_path, eval_freq=0))
     again = train(_spec(tmp_path, eval_freq=0, force=True))
     assert again.manifest["status"] == "complete"
@@ -82,7 +82,7 @@ def test_interrupted_run_resumes_from_checkpoint(tmp_path):
         train(spec, on_eval=boom)
     m = json.loads((tmp_path / "runs/ToyTarget-v0/ppo/seed0/manifest.json").read_text())
     assert m["status"] == "interrupted" and m["checkpoint_steps"] == 256  # the last rollout start past a multiple of 256
-    with pytest.raises(UserError, match="pass --resume to continue it from its checkpoint at 256 steps, or --force"):
+    with pytest.raises(UserError, match="pass resume to continue it from its checkpoint at 256 steps, or force"):
         train(_spec(tmp_path, timesteps=1024, checkpoint_freq=256))
     resumed = train(_spec(tmp_path, timesteps=1024, checkpoint_freq=256, resume=True))
     assert resumed.manifest["status"] == "complete" and resumed.manifest["steps_done"] == 1024
@@ -119,10 +119,10 @@ def test_nan_raises_diverged_and_marks_failed(tmp_path):
 
 
 @pytest.mark.parametrize("bad, message", [
-    ({"timesteps": 0}, "--timesteps must be a positive integer, got 0"),
+    ({"timesteps": 0}, "timesteps must be a positive integer, got 0"),
     ({"env": "Hoper-v5"}, "unknown environment 'Hoper-v5': did you mean Hopper-v5"),
     ({"algo": "ppo2"}, "unknown algorithm 'ppo2': did you mean ppo"),
-    ({"eval_episodes": 0}, "--eval-episodes must be positive"),
+    ({"eval_episodes": 0}, "eval_episodes must be positive"),
 ])
 def test_bad_input_writes_nothing(tmp_path, bad, message):
     with pytest.raises(UserError, match=message.replace("(", r"\(")):
@@ -133,14 +133,14 @@ def test_bad_input_writes_nothing(tmp_path, bad, message):
 def test_unwritable_output(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    with pytest.raises(UserError, match="cannot write to output folder .*choose a writable --out"):
+    with pytest.raises(UserError, match="cannot write to output folder .*choose a writable out"):
         train(_spec(tmp_path, out=blocker / "runs"))
 
 
 def test_parse_seeds():
     assert parse_seeds("0-4") == [0, 1, 2, 3, 4]
     assert parse_seeds("3,1,1") == [1, 3]
-    with pytest.raises(UserError, match="--seeds must look like"):
+    with pytest.raises(UserError, match="seeds must look like"):
         parse_seeds("a-b")
 
 
@@ -168,15 +168,15 @@ def test_resume_of_complete_run_is_a_no_op_with_or_without_checkpoints(tmp_path,
     shutil.rmtree(first.run_dir / "checkpoints")
     train(_spec(tmp_path, timesteps=512, eval_freq=0, resume=True))  # the budget itself: also nothing to do
     assert (first.run_dir / "manifest.json").read_text() == before
-    with pytest.raises(UserError, match="it already has 512; pass --timesteps >= 512"):
+    with pytest.raises(UserError, match="it already has 512; pass timesteps >= 512"):
         train(_spec(tmp_path, timesteps=300, eval_freq=0, resume=True))  # 300 rounds to 384 < 512
-    with pytest.raises(UserError, match=r"before its first checkpoint .*--force starts it again from step 0"):
+    with pytest.raises(UserError, match=r"before its first checkpoint .*force starts it again from step 0"):
         train(_spec(tmp_path, timesteps=1024, eval_freq=0, resume=True))
 
 
 @pytest.mark.parametrize("kw, message", [
-    ({"checkpoint_freq": -1}, "--checkpoint-freq must be >= 1 step (0 turns step checkpoints off), got -1"),
-    ({"checkpoint_minutes": float("nan")}, "--checkpoint-minutes must be a finite number >= 0"),
+    ({"checkpoint_freq": -1}, "checkpoint_freq must be >= 1 step (0 turns step checkpoints off), got -1"),
+    ({"checkpoint_minutes": float("nan")}, "checkpoint_minutes must be a finite number >= 0"),
     ({"overrides": {"n_steps": -1}}, "hyperparameter 'n_steps' (--set) = -1 is out of range; use a value in [1, inf)"),
     ({"overrides": {"n_steps": 0}}, "'n_steps' (--set) = 0 is out of range"),
     ({"overrides": {"batch_size": 0}}, "'batch_size' (--set) = 0 is out of range"),
@@ -315,7 +315,7 @@ def test_tensorboard_without_package_is_one_line_error(tmp_path, monkeypatch):
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "tensorboard" else real(name, *a))
-    with pytest.raises(UserError, match=r"--tensorboard needs the tensorboard package; install it with "
+    with pytest.raises(UserError, match=r"tensorboard needs the TensorBoard package; install it with "
                                         r"`pip install tensorboard`"):
         train(_spec(tmp_path, tensorboard=True))
     assert not (tmp_path / "runs" / "ToyTarget-v0").exists()
@@ -397,7 +397,7 @@ def test_sigkilled_run_keeps_its_session_and_resumes(tmp_path):
 @pytest.mark.parametrize("threads", [0, -2])
 def test_threads_below_one_are_refused_not_recorded_falsely(tmp_path, threads):
     """--threads 0 ran one thread and recorded 0."""
-    with pytest.raises(UserError, match=rf"--threads must be an integer >= 1 .*got {threads}"):
+    with pytest.raises(UserError, match=rf"torch_threads must be an integer >= 1 .*got {threads}"):
         train(_spec(tmp_path, torch_threads=threads))
     assert not (tmp_path / "runs").exists()
 
@@ -411,7 +411,7 @@ def test_corrupt_checkpoint_on_resume_says_so_and_points_at_force(tmp_path):
     rd = tmp_path / "runs/ToyTarget-v0/ppo/seed0"
     (rd / "checkpoints" / "model.zip").write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(UserError, match=r"its checkpoint checkpoints/model.zip does not load \(.*\), so the "
-                                        r"checkpoint is corrupt; pass --force instead of --resume") as err:
+                                        r"checkpoint is corrupt; pass force instead of resume") as err:
         train(_spec(tmp_path, timesteps=1024, resume=True))
     assert "hyperparameters" not in str(err.value)
     assert _manifest(rd)["status"] == "stopped"  # the run folder is left as it was
@@ -443,7 +443,7 @@ def test_full_disk_marks_the_manifest_failed_and_says_so_in_one_line(tmp_path, m
     monkeypatch.setattr(PPO, "save", save_fails)
     with pytest.raises(CommandFailed, match=r"no space left on the device of '.*seed0' \(writing .*model.zip.*\); its "
                                         r"manifest says failed at its last checkpoint: free some space and pass "
-                                        r"--resume"):
+                                        r"resume"):
         train(_spec(tmp_path, timesteps=1024, eval_freq=0, checkpoint_freq=256))
     m = _manifest(tmp_path / "runs/ToyTarget-v0/ppo/seed0")
     assert m["status"] == "failed" and "No space left on device" in m["error"] and "session" not in m

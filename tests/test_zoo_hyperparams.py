@@ -132,7 +132,7 @@ def test_other_classes_and_unknown_activations_are_refused():
 def test_default_budget_is_n_timesteps_of_the_entry():
     assert default_budget(ZOO / "ppo.yml", "Pendulum-v1") == 100_000
     assert default_budget(ZOO / "sac.yml", "Hopper-v5") == 1_000_000
-    with pytest.raises(UserError, match="--timesteps is required"):
+    with pytest.raises(UserError, match="timesteps is required"):
         default_budget(None, "Pendulum-v1")
 
 

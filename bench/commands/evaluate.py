@@ -29,6 +29,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "values are checked against the env's task parameters first")
     p.add_argument("--workers", type=int, default=1, help="evaluation processes, one torch thread each (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress display and no per-run lines")
+    p.setting_flags = {"out": "--report-dir"}  # bench.evaluate's out (a library error names it) is the tables folder
     p.set_defaults(func=run)
     return p
 

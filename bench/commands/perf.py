@@ -18,6 +18,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--scaling-steps", type=int, default=20000, help="steps per seed in the scaling test")
     p.add_argument("--scaling-algo", default="ppo", help="algorithm of the scaling test (default ppo)")
     p.add_argument("--out", type=Path, default=None, help="write the results as JSON here")
+    p.setting_flags = {"timesteps": "--timesteps"}  # check_budget's name for a --steps count, shown as before
     p.set_defaults(func=run)
     return p
 

@@ -46,6 +46,6 @@ def preset_layers(preset: str, algo: str, env: str) -> list[tuple[str, dict[str,
         covered = sorted(f"{a}/{e}" for e, block in (data.get("envs") or {}).items() for a in block)
         raise UserError(
             f"preset '{preset}' has no hyperparameters for algo '{algo}' on '{env}' "
-            f"(it covers {', '.join(covered) or 'nothing'}); use --preset {DEFAULT_PRESET} or another preset"
-        )
+            f"(it covers {', '.join(covered) or 'nothing'}); use preset {DEFAULT_PRESET} or another preset",
+            settings=["preset"])
     return layers

@@ -73,12 +73,11 @@ BUDGET_LIMITS: dict[str, int] = {
 
 
 def check_budget(name: str, value: Any) -> None:
-    """UserError when an integer option ``name`` exceeds :data:`BUDGET_LIMITS`."""
+    """UserError when an integer setting ``name`` exceeds :data:`BUDGET_LIMITS`."""
     limit = BUDGET_LIMITS.get(name)
     if limit is not None and isinstance(value, int) and not isinstance(value, bool) and value > limit:
-        flag = "--" + name.replace("_", "-")
-        raise UserError(f"{flag} {value} is past any machine's budget (at most {limit:,}); "
-                        f"pass a smaller {flag}")
+        raise UserError(f"{name} {value} is past any machine's budget (at most {limit:,}); "
+                        f"pass a smaller {name}", settings=[name])
 
 
 def check_range(key: str, value: Any, where: str) -> None:

@@ -173,7 +173,8 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
     for item in items or []:
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
-            raise UserError(f"--set expects key=value, got '{item}' (e.g. --set learning_rate=3e-4)")
+            raise UserError(f"overrides expects key=value, got '{item}' (e.g. overrides learning_rate=3e-4)",
+                            settings=["overrides"])
         try:
             value = yaml.safe_load(raw) if raw.strip() else None
         except yaml.YAMLError:

@@ -77,6 +77,6 @@ def check_resume(out: Path, mode: str, cfg, extra: dict | None = None) -> None:
         if have != want:
             diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
             raise UserError(f"{out} holds a {have.get('mode')} run with other settings ({', '.join(diff)}); "
-                            f"use another --out or the same settings to resume")
+                            f"use another out or the same settings to resume", settings=["out"])
     else:
         atomic_write_json(p, want)

@@ -39,7 +39,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from bench.errors import UserError
+from bench.errors import UserError, parser_flags
 from envs.laikago import BLOCK_GAP
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -180,7 +180,8 @@ def harvest(run, heights, n_opt: int, n_select: int, n_val: int, d: float = 1.0,
             while len(recs) < N:
                 if i >= 20 * N:
                     raise UserError(f"the policy of {run.run_dir} reached {d:g} m before the block in only "
-                                    f"{len(recs)} of {i} episodes at height {h:g} m; pass a larger --d or another run")
+                                    f"{len(recs)} of {i} episodes at height {h:g} m; pass a larger d or another run",
+                                    settings=["d"])
                 r = harvest_one(run, env, h, seed * 10**6 + k * 10**4 + i, d, x_far, horizon, cto_x)
                 i += 1
                 if r is None:
@@ -289,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"run '{a.run}' cannot be loaded: {exc}") from None
         h = harvest(run, heights, a.opt, a.select, a.val, a.d, a.x_far, a.horizon, a.seed)
     except UserError as exc:
-        print(f"error: {exc}", file=__import__("sys").stderr)
+        print(f"error: {exc.shown(parser_flags(ap))}", file=__import__("sys").stderr)
         return 2
     save(h, a.out, a.run)
     print(f"wrote {a.out / 'harvest.npz'}")

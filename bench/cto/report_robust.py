@@ -46,7 +46,7 @@ def write_robustness(buffer_path: Path, cfg, trials: int, reports: Path | None) 
 
     buf = load_buffer(buffer_path, task=cfg.task)  # one-line UserError before anything is written
     reports = Path(reports) if reports is not None else output_root() / "cto-v2"
-    ensure_writable_dir(reports, "--report-dir")
+    ensure_writable_dir(reports, "report_dir")
     t0 = time.time()
     df = robustness_table(buf, trials, seed=cfg.seed, joint_noise=cfg.joint_noise, speed_noise=cfg.speed_noise,
                           workers=cfg.workers)

@@ -33,7 +33,7 @@ import numpy as np
 
 from bench.cto.robust import RobustEvaluator, success_from_starts
 from bench.cto.trajectory import CHANNELS, knots_to_actions
-from bench.errors import UserError
+from bench.errors import UserError, parser_flags
 
 START_ARRAYS = ("start_state", "start_warmstart", "start_prev_action", "start_sensordata")
 PHASE_GRID = np.round(np.arange(0.0, 4.0001, 0.05), 2)  # left-leg delay in knots, for the fit
@@ -45,14 +45,16 @@ def load_for(cfg):
 
     h = hv.load(cfg.starts)
     if h.manifest["env_id"] != cfg.env_id:
-        raise UserError(f"--starts {cfg.starts} was harvested on {h.manifest['env_id']}, not {cfg.env_id}; "
-                        f"pass --task/--env-version of the harvest or harvest again")
+        raise UserError(f"starts {cfg.starts} was harvested on {h.manifest['env_id']}, not {cfg.env_id}; "
+                        f"pass task/env_version of the harvest or harvest again",
+                        settings=["starts", "task", "env_version"])
     if abs(h.manifest["cto_x"] - cfg.x) > 1e-12:
-        raise UserError(f"--starts {cfg.starts} is in the frame of block x = {h.manifest['cto_x']:g}, "
-                        f"not --x {cfg.x:g}")
+        raise UserError(f"starts {cfg.starts} is in the frame of block x = {h.manifest['cto_x']:g}, "
+                        f"not x {cfg.x:g}", settings=["starts", "x"])
     n = len(h.indices("opt"))
     if cfg.perturbations > n:
-        raise UserError(f"--perturbations {cfg.perturbations} is more than the {n} opt starts of {cfg.starts}")
+        raise UserError(f"perturbations {cfg.perturbations} is more than the {n} opt starts of {cfg.starts}",
+                        settings=["perturbations"])
     return h
 
 
@@ -244,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
         [h.stage_of(float(z)) for z in buf.heights]
         ensure_writable_dir(a.reports, "--reports")
     except UserError as exc:
-        print(f"error: {exc}", file=__import__("sys").stderr)
+        print(f"error: {exc.shown(parser_flags(ap))}", file=__import__("sys").stderr)
         return 2
     t0 = time.time()
     import pandas as pd

@@ -89,8 +89,8 @@ def default_buffer(env_id: str) -> Path:
                 return js.with_suffix(".npz")
         except (OSError, ValueError):
             continue
-    raise UserError(f"no shipped CTO buffer for env '{env_id}' in {BUFFER_DIR}; pass --set buffer=DIR "
-                    f"(a folder written by `bench cto`)")
+    raise UserError(f"no shipped CTO buffer for env '{env_id}' in {BUFFER_DIR}; pass overrides buffer=DIR "
+                    f"(a folder written by `bench cto`)", settings=["overrides"])
 
 
 @lru_cache(maxsize=8)
@@ -106,7 +106,7 @@ def load_for_env(hp: dict[str, Any], env_id: str):
     npz = path / "buffer.npz" if path.is_dir() else path.with_suffix(".npz")
     if not npz.is_file() or not npz.with_suffix(".json").is_file():
         raise UserError(f"CTO buffer '{path}' not found (need buffer.npz and buffer.json); "
-                        f"pass --set buffer=DIR with a folder written by `bench cto`")
+                        f"pass overrides buffer=DIR with a folder written by `bench cto`", settings=["overrides"])
     buf = _load(str(npz.resolve()), npz.stat().st_mtime_ns)
     if buf.env_id != env_id:
         raise UserError(f"CTO buffer '{path}' is for task '{buf.task}' ({buf.env_id}), not {env_id}; "
@@ -146,7 +146,7 @@ def validate(hp: dict[str, Any], env_entry) -> None:
     fut = get("future")
     if not fut or not all(isinstance(o, int) and not isinstance(o, bool) and o >= 1 for o in fut):
         raise UserError(f"hyperparameter 'future' must be a non-empty list of steps >= 1, got {fut!r}; "
-                        "e.g. --set future=[1,5,10]")
+                        "e.g. overrides future=[1,5,10]", settings=["overrides"])
     from envs import TASK_PARAM_RANGES
 
     for key, param in (("reset_height", "height"), ("reset_x", "x")):
@@ -168,18 +168,18 @@ def validate(hp: dict[str, Any], env_entry) -> None:
             raise UserError(f"hyperparameter '{key}' must be a finite number > 0, got {get(key)}; fix the value")
         if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
             raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
-                            f"{get('approach')}); drop it or pass --set approach=stop")
+                            f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
     if get("clock") not in CLOCKS:
         raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
                         "fix the value")
     if version(hp) == "v2" and get("clock") != "time":
         raise UserError(f"hyperparameter 'clock={get('clock')}' is a v1 option; imitation v2 hands over at the "
-                        "nearest phase and then runs in time: drop it or pass --set imitation=v1")
+                        "nearest phase and then runs in time: drop it or pass overrides imitation=v1", settings=["overrides"])
     other = "v1" if version(hp) == "v2" else "v2"
     for key in _ONLY[other]:
         if key in hp and hp[key] != HYPERPARAMS[key][1]:
             raise UserError(f"hyperparameter '{key}' is an imitation {other} option (this run uses "
-                            f"{version(hp)}); drop it or pass --set imitation={other}")
+                            f"{version(hp)}); drop it or pass overrides imitation={other}", settings=["overrides"])
     if env_entry.family != "laikago":
         raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0/v1, LaikagoHurdle-v0/v1), "
                         f"not '{env_entry.id}'; pick one of those envs")

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from bench.errors import UserError
+from bench.errors import UserError, parser_flags
 
 TERM_NAMES = ("r_pose", "r_vel", "r_ee", "r_root_pose", "r_root_vel")
 
@@ -41,7 +41,8 @@ def load(run_dir: Path, checkpoint: bool):
         try:
             return load_run(run_dir)
         except ValueError as exc:
-            raise UserError(f"run '{run_dir}' cannot be evaluated: {exc}; pass --checkpoint for a run in progress")
+            raise UserError(f"run '{run_dir}' cannot be evaluated: {exc}; pass checkpoint for a run in progress",
+                            settings=["checkpoint"])
     ck = run_dir / "checkpoints"
     if not (ck / "model.zip").is_file():
         raise UserError(f"run '{run_dir}' has no checkpoints/model.zip yet; wait for its first checkpoint")
@@ -142,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         ensure_writable_dir(a.out)
         rows = measure(run, a.height, a.x, a.episodes, a.noise, open_loop=a.open_loop)
     except UserError as exc:
-        print(f"error: {exc}", file=__import__("sys").stderr)
+        print(f"error: {exc.shown(parser_flags(ap))}", file=__import__("sys").stderr)
         return 2
     atomic_write_csv(a.out / "tracking.csv", pd.DataFrame(rows))
     steps = 0 if a.open_loop else int(run.model.num_timesteps)

@@ -24,8 +24,8 @@ from bench.lock import die_with_parent
 from bench.signals import interrupt_once, stop_processes
 
 
-def parse_seeds(text: str, flag: str = "--seeds", unique: bool = False) -> list[int]:
-    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``.  ``flag`` names the input in errors; ``unique``:
+def parse_seeds(text: str, name: str = "seeds", unique: bool = False) -> list[int]:
+    """``"0-4"`` -> [0..4]; ``"0,3,7"``; ``"2"``.  ``name`` names the input in errors; ``unique``:
     a seed named twice is an error (a grid), else the seeds are deduplicated (``bench train``)."""
     seeds: list[int] = []
     try:
@@ -39,12 +39,13 @@ def parse_seeds(text: str, flag: str = "--seeds", unique: bool = False) -> list[
             elif part:
                 seeds.append(int(part))
     except ValueError:
-        raise UserError(f"{flag} must look like 0-4 or 0,2,5, got '{text}'") from None
+        raise UserError(f"{name} must look like 0-4 or 0,2,5, got '{text}'", settings=[name]) from None
     if not seeds or min(seeds) < 0:
-        raise UserError(f"{flag} must name non-negative seeds, got '{text}'")
+        raise UserError(f"{name} must name non-negative seeds, got '{text}'", settings=[name])
     twice = sorted({s for s in seeds if seeds.count(s) > 1})
     if unique and twice:
-        raise UserError(f"{flag} names seed {twice[0]} more than once ('{text}'); name each seed once")
+        raise UserError(f"{name} names seed {twice[0]} more than once ('{text}'); name each seed once",
+                        settings=[name])
     return sorted(set(seeds))
 
 
@@ -116,7 +117,7 @@ def run_jobs(jobs: list[Job], workers: int, on_done: Callable[[Job, bool, Any], 
     from multiprocessing.connection import wait
 
     if workers < 1:
-        raise UserError(f"--workers must be >= 1, got {workers}")
+        raise UserError(f"workers must be >= 1, got {workers}", settings=["workers"])
     ctx = mp.get_context("spawn")
     pending = list(jobs)
     alive: dict[int, tuple[Job, Any, Any, list]] = {}  # sentinel -> (job, process, conn, [message])
@@ -189,7 +190,7 @@ def train_specs(specs: list, workers: int) -> list[tuple[int, str, dict | None, 
     from bench.train import run_dir_for
 
     if workers < 1:
-        raise UserError(f"--workers must be >= 1, got {workers}")
+        raise UserError(f"workers must be >= 1, got {workers}", settings=["workers"])
     specs = [replace(s, progress=s.progress and workers == 1,
                      torch_threads=1 if workers > 1 else s.torch_threads) for s in specs]
     for s in specs:

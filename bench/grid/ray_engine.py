@@ -31,8 +31,8 @@ def _import_ray():
     try:
         import ray
     except ImportError:
-        raise UserError(f"--engine ray needs Ray, which is not installed; install it with {INSTALL} "
-                        f"(or pip install ray), or use --engine local") from None
+        raise UserError(f"engine ray needs Ray, which is not installed; install it with {INSTALL} "
+                        f"(or pip install ray), or use engine local", settings=["engine"]) from None
     return ray
 
 
@@ -43,7 +43,7 @@ def _reachable(address: str, timeout: float = 3.0) -> None:
     hostport = address.split("://", 1)[-1].rstrip("/")
     host, _, port = hostport.rpartition(":")
     if not host or not port.isdigit():
-        raise UserError(f"--address '{address}' is not auto, HOST:PORT or ray://HOST:PORT; fix it")
+        raise UserError(f"address '{address}' is not auto, HOST:PORT or ray://HOST:PORT; fix it", settings=["address"])
     try:
         with socket.create_connection((host, int(port)), timeout=timeout):
             pass

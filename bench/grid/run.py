@@ -62,10 +62,10 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
             if changed:
                 k = changed[0]
                 raise UserError(f"cell '{rd}' was trained with {k}={old_hp.get(k)!r}, the grid now gives "
-                                f"{jsonish(hp.get(k))!r}; use another --out, or --force to retrain the grid")
+                                f"{jsonish(hp.get(k))!r}; use another out, or force to retrain the grid", settings=["out", "force"])
             if manifest_backend(state.manifest) != spec.backend:  # bench.backend: another class's model
-                raise UserError(f"cell '{rd}' was trained with --backend {manifest_backend(state.manifest)}, the grid "
-                                f"now gives {spec.backend}; use another --out, or --force to retrain the grid")
+                raise UserError(f"cell '{rd}' was trained with backend {manifest_backend(state.manifest)}, the grid "
+                                f"now gives {spec.backend}; use another out, or force to retrain the grid", settings=["backend", "out", "force"])
         if force:
             action = "train"
             spec = replace(spec, force=True)
@@ -134,7 +134,7 @@ def check_tree(allow_dirty: bool) -> tuple[str | None, bool]:
     dirty = bool(commit and commit.endswith("-dirty"))
     if dirty and not allow_dirty:
         raise UserError(f"the suite's git tree has uncommitted changes ({commit}); commit them so every run "
-                        f"of the grid records one commit, or pass --allow-dirty (the grid is then marked dirty)")
+                        f"of the grid records one commit, or pass allow_dirty (the grid is then marked dirty)", settings=["allow_dirty"])
     return commit, dirty
 
 
@@ -148,16 +148,16 @@ def run_grid(grid: Grid, out: Path, report: Path, *, workers: int = 2, retries: 
 
     stream = stream or sys.stdout
     if workers < 1:
-        raise UserError(f"--workers must be >= 1, got {workers}")
+        raise UserError(f"workers must be >= 1, got {workers}", settings=["workers"])
     if retries < 0:
-        raise UserError(f"--retries must be >= 0, got {retries}")
+        raise UserError(f"retries must be >= 0, got {retries}", settings=["retries"])
     if track:
         check_tracking(replace(grid.specs(out)[0], **track))
     commit, dirty = check_tree(allow_dirty)
     out, report = Path(out), Path(report)
     read_grid_manifest(out)  # a corrupt grid.json is an error before anything is created
     runner = _engine(engine, address, workers)  # fails fast (ray missing, cluster unreachable), before any folder
-    ensure_writable_dir(out, "--out")
+    ensure_writable_dir(out, "out")
     with exclusive(out / FOLDER_LOCK, str(out)):  # one driver per grid folder, for the whole run
         return _run_locked(grid, out, report, commit, dirty, workers, retries, engine, runner, force, quiet, stream,
                            track)
@@ -171,7 +171,7 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
 
     previous = read_grid_manifest(out)
     cells = [replace(c, spec=replace(c.spec, **(track or {}))) for c in plan(grid, out, force=force)]
-    ensure_writable_dir(report, "--report-dir")
+    ensure_writable_dir(report, "report_dir")
 
     session = {"started": now_iso(), "git_commit": commit, "dirty": dirty, "engine": engine,
                "workers": workers, "host": host_info().get("hostname"), "command": command_line()}
@@ -223,7 +223,7 @@ def _run_locked(grid: Grid, out: Path, report: Path, commit, dirty: bool, worker
 def _engine(name: str, address: str | None, workers: int):
     if name == "local":
         if address:
-            raise UserError("--address is for --engine ray; drop it or pass --engine ray")
+            raise UserError("address is for engine ray; drop it or pass engine ray", settings=["address", "engine"])
         from bench.grid.engines import LocalEngine
 
         return LocalEngine(workers)
@@ -231,7 +231,7 @@ def _engine(name: str, address: str | None, workers: int):
         from bench.grid.ray_engine import RayEngine
 
         return RayEngine(address or "auto")
-    raise UserError(f"unknown --engine '{name}': use local or ray")
+    raise UserError(f"unknown engine '{name}': use local or ray", settings=["engine"])
 
 
 def finished_line(cell: Cell, result: dict[str, Any]) -> str:
@@ -282,7 +282,7 @@ def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
     manifest = read_grid_manifest(out)
     if manifest is None:
         raise UserError(f"no grid has run in '{out}' yet (no {GRID_MANIFEST}); start it with the same "
-                        f"command without --tables, or pass the --out it ran with")
+                        f"command without tables, or pass the out it ran with", settings=["tables", "out"])
     cells = plan(grid, out, alive=driver_alive(manifest), status_only=True)
     pending = {}
     for c in cells:
@@ -290,7 +290,7 @@ def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:
             pending[c.key] = f"not complete yet ({c.state.status}, {c.state.steps_done:,}/{c.budget:,} steps)"
         elif grid.test_episodes and evaluated_episodes(run_dir_for(c.spec)) < grid.test_episodes:
             pending[c.key] = "trained, test episodes not played yet"
-    ensure_writable_dir(report, "--report-dir")
+    ensure_writable_dir(report, "report_dir")
     return _tables(grid, cells, out, report, {}, say, pending=pending)
 
 
@@ -324,7 +324,7 @@ def _tables(grid: Grid, cells: list[Cell], out: Path, report: Path, failures: di
     from bench.tables import staged
 
     # the whole set (tables and grid_budget.md) through one staging folder, under the report folder's lock
-    with exclusive(report / FOLDER_LOCK, str(report), "--report-dir"), staged(report) as staging:
+    with exclusive(report / FOLDER_LOCK, str(report), "report_dir"), staged(report) as staging:
         if grid.test_episodes:
             write_tables(episodes, staging, skipped)
         atomic_write_text(staging / "grid_budget.md", f"Budget of grid {grid.name}: {kind}\n\n"

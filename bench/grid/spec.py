@@ -225,7 +225,7 @@ def _seeds(value: Any, where: str = "the grid file") -> list[int]:
 
     if isinstance(value, list):
         value = ",".join(str(v) for v in value)
-    return parse_seeds(str(value), flag=f"'seeds' in {where}", unique=True)
+    return parse_seeds(str(value), name=f"'seeds' in {where}", unique=True)
 
 
 def _positive(value: Any, key: str, where: str, allow_zero: bool = False) -> None:

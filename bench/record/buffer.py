@@ -28,13 +28,13 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
 
     buffer_dir = Path(buffer_dir)
     if not buffer_dir.exists():
-        raise UserError(f"--buffer '{buffer_dir}' does not exist; pass the folder with buffer.npz and buffer.json "
-                        f"(e.g. results/cto/hurdle/curricular)")
+        raise UserError(f"buffer '{buffer_dir}' does not exist; pass the folder with buffer.npz and buffer.json "
+                        f"(e.g. results/cto/hurdle/curricular)", settings=["buffer"])
     buf = load(buffer_dir)
     n = len(buf)
     if stage is not None and not (0 <= stage < n):
-        raise UserError(f"--stage {stage}: unknown stage; this buffer has stages 0-{n - 1} "
-                        f"(heights {', '.join(f'{h:g}' for h in buf.heights)} m)")
+        raise UserError(f"stage {stage}: unknown stage; this buffer has stages 0-{n - 1} "
+                        f"(heights {', '.join(f'{h:g}' for h in buf.heights)} m)", settings=["stage"])
     folder, base = out_target(out, (buffer_dir if buffer_dir.is_dir() else buffer_dir.parent) / "videos")
     entry = get_env(buf.env_id)
     backend = prepare_headless(entry.family)

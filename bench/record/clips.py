@@ -133,7 +133,7 @@ def check_out(folder: Path) -> None:
         p = p.parent
     if not p.is_dir() or not os.access(p, os.W_OK | os.X_OK):
         raise UserError(f"cannot write to output folder '{folder}' ({p} is not a writable folder); "
-                        f"choose a writable --out")
+                        f"choose a writable out", settings=["out"])
 
 
 def out_target(out: Path | None, default: Path) -> tuple[Path, Path | None]:

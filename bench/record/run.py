@@ -20,17 +20,17 @@ def parse_sets(items: list[str] | None, entry) -> dict[str, float]:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not entry.task_params:
-            raise UserError(f"--task-param {item}: {entry.id} has no task parameters; drop --task-param")
+            raise UserError(f"task_param {item}: {entry.id} has no task parameters; drop task_param", settings=["task_param"])
         if not sep or name not in entry.task_params:
-            raise UserError(f"--task-param {item}: not a task parameter of {entry.id}; use one of "
-                            f"{', '.join(f'{k}=V' for k in entry.task_params)}")
+            raise UserError(f"task_param {item}: not a task parameter of {entry.id}; use one of "
+                            f"{', '.join(f'{k}=V' for k in entry.task_params)}", settings=["task_param"])
         lo, hi = entry.task_params[name]
         try:
             v = float(value)
         except ValueError:
-            raise UserError(f"--task-param {item}: '{value}' is not a number; e.g. --task-param {name}={hi}") from None
+            raise UserError(f"task_param {item}: '{value}' is not a number; e.g. task_param {name}={hi}", settings=["task_param"]) from None
         if not (lo <= v <= hi):
-            raise UserError(f"--task-param {item}: {name} must be in [{lo}, {hi}]")
+            raise UserError(f"task_param {item}: {name} must be in [{lo}, {hi}]", settings=["task_param"])
         out[name] = v
     return out
 
@@ -59,14 +59,14 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
 
     run_dir = Path(run_dir)
     if episodes <= 0:
-        raise UserError(f"--episodes must be positive, got {episodes}")
+        raise UserError(f"episodes must be positive, got {episodes}", settings=["episodes"])
     seed = TEST_SEED_BASE if seed is None else int(seed)
     if seed < 0:
-        raise UserError(f"--reset-seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}")
+        raise UserError(f"reset_seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}", settings=["reset_seed"])
     folder = RunFolder(run_dir)
     if not folder.has_manifest():
-        raise UserError(f"--run '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "
-                        f"<env>/<algo>/seed<k>/ written by bench train")
+        raise UserError(f"run '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "
+                        f"<env>/<algo>/seed<k>/ written by bench train", settings=["run"])
     # cheap checks first, then the GL backend (before anything imports MuJoCo), then the model
     try:
         manifest = read_manifest(run_dir)

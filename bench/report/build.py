@@ -109,7 +109,7 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     from bench.report.references import load_references, reference_table
 
     if reps < 1 or fast_reps < 1:
-        raise UserError("--reps and --fast-reps must be positive integers (e.g. --reps 50000)")
+        raise UserError("reps and fast_reps must be positive integers (e.g. reps 50000)", settings=["reps", "fast_reps"])
     fast_reps = min(fast_reps, reps)
     t_all = time.perf_counter()
     timings = {}
@@ -130,7 +130,8 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     if not len(runset.runs) and (eps is None or not len(eps)):
         n = len(runset.problems)
         raise UserError(f"no usable run under {runs_dir} ({n} broken or missing); "
-                        "pass --runs the folder `bench train --out` wrote (it holds <env>/<algo>/seed<k>/)")
+                        "pass runs the folder `bench train --out` wrote (it holds <env>/<algo>/seed<k>/)",
+                        settings=["runs"])
 
     rep = Report(runs_dir=runs_dir, episodes_path=ep_path, settings=dict(
         reps=reps, fast_reps=fast_reps, seed=seed, curve_stat=curve_stat, include_incomplete=include_incomplete,

@@ -146,7 +146,8 @@ def load_runs(runs_dir: str | Path, include_incomplete: bool = False) -> RunSet:
 
     root = Path(runs_dir)
     if not root.is_dir():
-        raise UserError(f"runs folder {root} does not exist; pass --runs the folder that `bench train --out` wrote")
+        raise UserError(f"runs folder {root} does not exist; pass runs the folder that `bench train --out` wrote",
+                        settings=["runs"])
     runs, curves, problems = [], [], []
     seen: dict[tuple, Path] = {}
     candidates, n_tuning = candidate_runs(root)
@@ -232,7 +233,7 @@ def load_episodes(path: str | Path):
     try:
         df = pd.read_csv(path)
     except FileNotFoundError:
-        raise UserError(f"episodes table {path} does not exist; run `bench evaluate` first or drop --episodes-table") from None
+        raise UserError(f"episodes table {path} does not exist; run `bench evaluate` first or drop episodes_table", settings=["episodes_table"]) from None
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
         raise UserError(f"episodes table {path} is unreadable ({type(exc).__name__}); re-run `bench evaluate`") from None
     missing = [c for c in ("env", "algo", "seed", "return") if c not in df.columns]

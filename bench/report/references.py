@@ -22,8 +22,8 @@ def load_references(path: str | Path | None = None) -> dict[str, dict]:
     try:
         data = yaml.safe_load(path.read_text())
     except FileNotFoundError:
-        raise UserError(f"reference scores file {path} does not exist; pass --references a YAML like "
-                        "bench/data/reference_scores.yaml") from None
+        raise UserError(f"reference scores file {path} does not exist; pass references a YAML like "
+                        "bench/data/reference_scores.yaml", settings=["references"]) from None
     except (OSError, yaml.YAMLError) as exc:
         raise UserError(f"reference scores file {path} is unreadable ({type(exc).__name__}); fix its YAML") from None
     envs = (data or {}).get("envs") if isinstance(data, dict) else None

@@ -132,7 +132,7 @@ def write_report(rep, out_dir) -> dict:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"cannot create output folder {out} ({exc.strerror}); "
-                        "pass --report-dir a writable folder") from None
+                        "pass report_dir a writable folder", settings=["report_dir"]) from None
     t = time.perf_counter()
     from bench.report.videos import add_report_videos  # clips of run folders (bench report --videos records them)
     add_report_videos(rep, out, record=bool(rep.settings.get("videos")))

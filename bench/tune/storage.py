@@ -82,7 +82,7 @@ def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
         return JournalStorage(JournalFileBackend(str(path)))
     except OSError as exc:
         raise UserError(f"cannot open journal storage '{path}' ({exc.strerror or exc}); "
-                        f"choose a writable --storage path") from None
+                        f"choose a writable storage path", settings=["storage"]) from None
     except optuna.exceptions.OptunaError as exc:
         raise UserError(f"cannot open journal storage '{path}': {exc}") from None
 

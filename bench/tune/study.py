@@ -38,7 +38,7 @@ def pruner_for(name: str, timesteps: int):
         return optuna.pruners.SuccessiveHalvingPruner(min_resource=max(1, timesteps // 9), reduction_factor=3)
     if name == "none":
         return optuna.pruners.NopPruner()
-    raise UserError(f"--pruner must be median, halving or none, got '{name}'")
+    raise UserError(f"pruner must be median, halving or none, got '{name}'", settings=["pruner"])
 
 
 def sampler_for(seed: int | None, n_existing: int, worker: int):
@@ -117,13 +117,12 @@ def check_identity(study, settings: TuneSettings, url: str | None) -> None:
     have = study.user_attrs
     if any(key not in have for key in IDENTITY_KEYS):
         raise UserError(f"study '{study.study_name}' in {describe(url)} was not made by bench tune "
-                        f"(no algo/env attributes); choose another --study-name")
-    flags = {"seeds_per_trial": "--seeds-per-trial", "objective_window": "--objective-window"}
+                        f"(no algo/env attributes); choose another study_name", settings=["study_name"])
     for key in IDENTITY_KEYS:
         if have[key] != want[key]:
             raise UserError(f"study '{study.study_name}' in {describe(url)} exists for {key} {have[key]!r}, "
-                            f"not {want[key]!r}; use {flags.get(key, '--' + key)} {have[key]} to continue it, "
-                            f"or another --study-name")
+                            f"not {want[key]!r}; use {key} {have[key]} to continue it, or another study_name",
+                            settings=[key, "study_name"])
 
 
 def best_trial(study):

@@ -24,7 +24,7 @@ def test_v0_settings_are_unchanged_so_committed_folders_still_resume(task):
 def test_v1_is_part_of_the_settings_and_bad_versions_are_refused():
     cfg = CTOConfig(task="hurdle", env_version="v1")
     assert cfg.env_id == "LaikagoHurdle-v1" and cfg.settings()["env_version"] == "v1"
-    with pytest.raises(UserError, match="--env-version must be one of v0, v1, got 'v2'"):
+    with pytest.raises(UserError, match="env_version must be one of v0, v1, got 'v2'"):
         CTOConfig(task="hurdle", env_version="v2").validate()
 
 
