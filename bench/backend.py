@@ -65,7 +65,8 @@ def class_path(algo: AlgoEntry, backend: str) -> str:
     if backend not in algo.backends:
         having = [a.name for a in ALGOS.values() if backend in a.backends]
         raise UserError(f"algorithm '{algo.name}' has no {backend} implementation ({backend} backs "
-                        f"{', '.join(having)}); use backend {DEFAULT_BACKEND} or one of those algorithms", settings=["backend"])
+                        f"{', '.join(having)}); use backend {DEFAULT_BACKEND} or one of those algorithms",
+                        settings=["backend"])
     return algo.backends[backend]
 
 

@@ -180,7 +180,8 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     parent = out / algo
     target = parent / f"{env}_{exp_id}"
     if target.exists():
-        raise UserError(f"'{target}' already exists; pass another exp_id or out, or remove it", settings=["exp_id", "out"])
+        raise UserError(f"'{target}' already exists; pass another exp_id or out, or remove it",
+                        settings=["exp_id", "out"])
     ensure_writable_dir(parent)
     with exclusive(parent / ".bench.lock", str(parent)):
         stage = parent / f".{target.name}.new-{os.getpid()}"
@@ -197,7 +198,8 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
                 if (run_dir / name).is_file():
                     shutil.copyfile(run_dir / name, stage / name)
             if target.exists():
-                raise UserError(f"'{target}' appeared while exporting; pass another exp_id or out", settings=["exp_id", "out"])
+                raise UserError(f"'{target}' appeared while exporting; pass another exp_id or out",
+                                settings=["exp_id", "out"])
             os.replace(stage, target)
         finally:
             shutil.rmtree(stage, ignore_errors=True)

@@ -50,11 +50,13 @@ _STATUS = {"complete": "FINISHED", "stopped": "FINISHED", "failed": "FAILED", "i
 def check_tracking(spec) -> None:
     """UserError (before anything is written) when ``spec.track`` cannot work."""
     if spec.tracking_uri is not None and spec.track is None:
-        raise UserError("tracking_uri needs track mlflow; add track mlflow or leave tracking_uri out", settings=["tracking_uri", "track"])
+        raise UserError("tracking_uri needs track mlflow; add track mlflow or leave tracking_uri out",
+                        settings=["tracking_uri", "track"])
     if spec.track is None:
         return
     if spec.track not in TRACKERS:
-        raise UserError(f"track {spec.track!r} is not a tracker the suite has; use track {' or '.join(TRACKERS)}", settings=["track"])
+        raise UserError(f"track {spec.track!r} is not a tracker the suite has; use track {' or '.join(TRACKERS)}",
+                        settings=["track"])
     import importlib.util
 
     if importlib.util.find_spec("mlflow") is None:
@@ -66,7 +68,8 @@ def check_tracking(spec) -> None:
             open_experiment(spec.tracking_uri)
         except Exception as exc:  # noqa: BLE001 - MLflow's own errors for a store it cannot open
             raise UserError(f"tracking_uri {uri}: MLflow cannot open this store ({type(exc).__name__}: "
-                            f"{' '.join(str(exc).split())[:200]}); pass another URI or folder", settings=["tracking_uri"]) from None
+                            f"{' '.join(str(exc).split())[:200]}); pass another URI or folder",
+                            settings=["tracking_uri"]) from None
         _PREPARED.add(uri)
 
 
@@ -100,7 +103,8 @@ def resolve_uri(uri: str | None) -> tuple[str, str | None]:
         return uri, None
     folder = folder.resolve()
     if folder.exists() and not folder.is_dir():
-        raise UserError(f"tracking_uri '{uri}' is a file, not a folder; pass a folder or an MLflow URI", settings=["tracking_uri"])
+        raise UserError(f"tracking_uri '{uri}' is a file, not a folder; pass a folder or an MLflow URI",
+                        settings=["tracking_uri"])
     return f"sqlite:///{folder / 'mlflow.db'}", (folder / "artifacts").as_uri()
 
 

@@ -363,7 +363,8 @@ def _checkpoint_file(run_dir: Path, path: Path, active: bool = True) -> Iterator
             raise
         raise UserError(f"cannot resume '{run_dir}': its checkpoint {path.relative_to(run_dir)} does not load "
                         f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]}), so the checkpoint is corrupt; "
-                        f"pass force instead of resume to start the run again from step 0", settings=["force", "resume"]) from None
+                        f"pass force instead of resume to start the run again from step 0",
+                        settings=["force", "resume"]) from None
 
 
 def _tensorboard_dir(run_dir: Path) -> str:

@@ -39,7 +39,8 @@ def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
         return None, False
     folder.check_new(spec.resume, spec.force)
     if not folder.has_manifest():
-        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use force to start it again", settings=["force"])
+        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use force to start it again",
+                        settings=["force"])
     try:
         old = folder.read_manifest()
     except ManifestError as exc:
@@ -73,7 +74,8 @@ def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: di
     if not RunFolder(run_dir).has_checkpoint():
         raise UserError(f"cannot resume '{run_dir}': it stopped ({old.get('status')}) at {done} steps before "
                         f"its first checkpoint (taken every {old.get('checkpoint_freq')} steps and every "
-                        f"{old.get('checkpoint_minutes', '?')} min); force starts it again from step 0", settings=["force"])
+                        f"{old.get('checkpoint_minutes', '?')} min); force starts it again from step 0",
+                        settings=["force"])
     return False
 
 

@@ -301,4 +301,5 @@ def default_budget(path: Path | None, env: str) -> int:
             return int(steps)
         raise UserError(f"{path} entry {name} has no n_timesteps; pass timesteps", settings=["timesteps"])
     raise UserError("timesteps is required (it may be left out only with hyperparams_file naming an rl-zoo3 file "
-                    "whose entry has n_timesteps); pass e.g. timesteps 100000", settings=["timesteps", "hyperparams_file"])
+                    "whose entry has n_timesteps); pass e.g. timesteps 100000",
+                    settings=["timesteps", "hyperparams_file"])

@@ -88,7 +88,7 @@ def test_tracking_keeps_the_runs_own_on_eval_and_ends_with_its_status(tmp_path):
 
 def test_tracking_arguments_are_checked_before_anything_is_written(tmp_path, monkeypatch):
     spec = RunSpec(env="Pendulum-v1", algo="ppo", out=tmp_path, tracking_uri="x")
-    with pytest.raises(UserError, match="--tracking-uri needs --track mlflow"):
+    with pytest.raises(UserError, match="tracking_uri needs track mlflow"):
         check_tracking(spec)
     (tmp_path / "afile").write_text("")
     with pytest.raises(UserError, match="is a file, not a folder"):
@@ -99,7 +99,7 @@ def test_tracking_arguments_are_checked_before_anything_is_written(tmp_path, mon
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mlflow" else real(name, *a))
     proc_spec = RunSpec(env="Pendulum-v1", algo="ppo", out=tmp_path / "out", track="mlflow")
-    with pytest.raises(UserError, match=r"--track mlflow needs MLflow; install it with `pip install mlflow-skinny`"):
+    with pytest.raises(UserError, match=r"track mlflow needs MLflow; install it with `pip install mlflow-skinny`"):
         from bench.train import train
 
         train(proc_spec)

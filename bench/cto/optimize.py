@@ -102,19 +102,23 @@ class CTOConfig:
         if self.task not in ENV_IDS:
             raise UserError(f"task must be one of {sorted(ENV_IDS)}, got '{self.task}'", settings=["task"])
         if self.env_version not in ENV_VERSIONS:
-            raise UserError(f"env_version must be one of {', '.join(ENV_VERSIONS)}, got '{self.env_version}'", settings=["env_version"])
+            raise UserError(f"env_version must be one of {', '.join(ENV_VERSIONS)}, got '{self.env_version}'",
+                            settings=["env_version"])
         if self.gait not in GAITS:
             raise UserError(f"gait must be one of {', '.join(GAITS)}, got '{self.gait}'", settings=["gait"])
         if self.perturbations < 0 or self.val_trials < 1 or self.select_trials < 1:
             raise UserError(f"perturbations must be >= 0, val_trials and select_trials >= 1, got "
-                            f"{self.perturbations}, {self.val_trials} and {self.select_trials}", settings=["perturbations", "val_trials", "select_trials"])
+                            f"{self.perturbations}, {self.val_trials} and {self.select_trials}",
+                            settings=["perturbations", "val_trials", "select_trials"])
         for name in ("joint_noise", "speed_noise"):
             if not (0 <= getattr(self, name) < float("inf")):
-                raise UserError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {getattr(self, name)}")
+                raise UserError(f"{name} must be a finite number >= 0, got {getattr(self, name)}", settings=[name])
         if self.start_base not in ("fit", "policy") or (self.start_base == "policy" and not self.starts):
-            raise UserError(f"start_base must be fit or policy, and policy needs starts; got '{self.start_base}'", settings=["start_base", "starts"])
+            raise UserError(f"start_base must be fit or policy, and policy needs starts; got '{self.start_base}'",
+                            settings=["start_base", "starts"])
         if self.starts is not None and self.perturbations < 1:
-            raise UserError("starts needs perturbations K >= 1 (the K harvested starts of each generation)", settings=["starts", "perturbations"])
+            raise UserError("starts needs perturbations K >= 1 (the K harvested starts of each generation)",
+                            settings=["starts", "perturbations"])
         if not (0 < self.target <= 1):
             raise UserError(f"target must be in (0, 1] (a success rate), got {self.target}", settings=["target"])
         if self.stages < 1:
@@ -127,15 +131,17 @@ class CTOConfig:
             raise UserError(f"x must be in [0, 10] m (the env's block position range), got {self.x}", settings=["x"])
         for name in ("iterations", "popsize", "workers", "horizon_steps", "knot_steps"):
             if getattr(self, name) < 1:
-                raise UserError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+                raise UserError(f"{name} must be >= 1, got {getattr(self, name)}", settings=[name])
         if self.popsize < 2:
-            raise UserError(f"popsize must be >= 2 (CMA-ES needs a population), got {self.popsize}", settings=["popsize"])
+            raise UserError(f"popsize must be >= 2 (CMA-ES needs a population), got {self.popsize}",
+                            settings=["popsize"])
         if self.extra_iterations < 0:
-            raise UserError(f"extra_iterations must be >= 0, got {self.extra_iterations}", settings=["extra_iterations"])
+            raise UserError(f"extra_iterations must be >= 0, got {self.extra_iterations}",
+                            settings=["extra_iterations"])
         for name in ("sigma0", "sigma_warm"):
             v = getattr(self, name)
             if not (0 < v < float("inf")):  # also rejects nan
-                raise UserError(f"--{name.replace('_', '-')} must be a finite number > 0, got {v}")
+                raise UserError(f"{name} must be a finite number > 0, got {v}", settings=[name])
 
     def settings(self) -> dict:
         """What must match for a resume (workers may differ: results do not depend on it).
@@ -304,7 +310,8 @@ def initial_means(cfg: CTOConfig) -> list[np.ndarray]:
         k = int(np.argmin(np.abs(buf.heights - h)))
         if abs(buf.heights[k] - h) > 1e-9 or par0["knot_steps"] != cfg.knot_steps:
             raise UserError(f"init {cfg.init} has no stage at height {h:g} m with knot spacing "
-                            f"{cfg.knot_steps}; pass a buffer with the same stages/max_height/knot_steps", settings=["init", "stages", "max_height", "knot_steps"])
+                            f"{cfg.knot_steps}; pass a buffer with the same stages/max_height/knot_steps",
+                            settings=["init", "stages", "max_height", "knot_steps"])
         kn = buf.arrays["params"][k][: par0["n_knots"] * CHANNELS].reshape(-1, CHANNELS)
         n = cfg.par.n_knots
         kn = np.concatenate([kn, np.repeat(kn[-1:], max(0, n - len(kn)), 0)])[:n]

@@ -174,7 +174,8 @@ def validate(hp: dict[str, Any], env_entry) -> None:
                         "fix the value")
     if version(hp) == "v2" and get("clock") != "time":
         raise UserError(f"hyperparameter 'clock={get('clock')}' is a v1 option; imitation v2 hands over at the "
-                        "nearest phase and then runs in time: drop it or pass overrides imitation=v1", settings=["overrides"])
+                        "nearest phase and then runs in time: drop it or pass overrides imitation=v1",
+                        settings=["overrides"])
     other = "v1" if version(hp) == "v2" else "v2"
     for key in _ONLY[other]:
         if key in hp and hp[key] != HYPERPARAMS[key][1]:

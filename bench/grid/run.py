@@ -62,10 +62,12 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
             if changed:
                 k = changed[0]
                 raise UserError(f"cell '{rd}' was trained with {k}={old_hp.get(k)!r}, the grid now gives "
-                                f"{jsonish(hp.get(k))!r}; use another out, or force to retrain the grid", settings=["out", "force"])
+                                f"{jsonish(hp.get(k))!r}; use another out, or force to retrain the grid",
+                                settings=["out", "force"])
             if manifest_backend(state.manifest) != spec.backend:  # bench.backend: another class's model
                 raise UserError(f"cell '{rd}' was trained with backend {manifest_backend(state.manifest)}, the grid "
-                                f"now gives {spec.backend}; use another out, or force to retrain the grid", settings=["backend", "out", "force"])
+                                f"now gives {spec.backend}; use another out, or force to retrain the grid",
+                                settings=["backend", "out", "force"])
         if force:
             action = "train"
             spec = replace(spec, force=True)
@@ -134,7 +136,8 @@ def check_tree(allow_dirty: bool) -> tuple[str | None, bool]:
     dirty = bool(commit and commit.endswith("-dirty"))
     if dirty and not allow_dirty:
         raise UserError(f"the suite's git tree has uncommitted changes ({commit}); commit them so every run "
-                        f"of the grid records one commit, or pass allow_dirty (the grid is then marked dirty)", settings=["allow_dirty"])
+                        f"of the grid records one commit, or pass allow_dirty (the grid is then marked dirty)",
+                        settings=["allow_dirty"])
     return commit, dirty
 
 

@@ -20,7 +20,8 @@ def parse_sets(items: list[str] | None, entry) -> dict[str, float]:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not entry.task_params:
-            raise UserError(f"task_param {item}: {entry.id} has no task parameters; drop task_param", settings=["task_param"])
+            raise UserError(f"task_param {item}: {entry.id} has no task parameters; drop task_param",
+                            settings=["task_param"])
         if not sep or name not in entry.task_params:
             raise UserError(f"task_param {item}: not a task parameter of {entry.id}; use one of "
                             f"{', '.join(f'{k}=V' for k in entry.task_params)}", settings=["task_param"])
@@ -28,7 +29,8 @@ def parse_sets(items: list[str] | None, entry) -> dict[str, float]:
         try:
             v = float(value)
         except ValueError:
-            raise UserError(f"task_param {item}: '{value}' is not a number; e.g. task_param {name}={hi}", settings=["task_param"]) from None
+            raise UserError(f"task_param {item}: '{value}' is not a number; e.g. task_param {name}={hi}",
+                            settings=["task_param"]) from None
         if not (lo <= v <= hi):
             raise UserError(f"task_param {item}: {name} must be in [{lo}, {hi}]", settings=["task_param"])
         out[name] = v
@@ -62,7 +64,8 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
         raise UserError(f"episodes must be positive, got {episodes}", settings=["episodes"])
     seed = TEST_SEED_BASE if seed is None else int(seed)
     if seed < 0:
-        raise UserError(f"reset_seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}", settings=["reset_seed"])
+        raise UserError(f"reset_seed must be >= 0 (a reset seed; episode i uses seed + i), got {seed}",
+                        settings=["reset_seed"])
     folder = RunFolder(run_dir)
     if not folder.has_manifest():
         raise UserError(f"run '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "

@@ -109,7 +109,8 @@ def compute_report(runs_dir, *, episodes=None, references=None, reps: int = 5000
     from bench.report.references import load_references, reference_table
 
     if reps < 1 or fast_reps < 1:
-        raise UserError("reps and fast_reps must be positive integers (e.g. reps 50000)", settings=["reps", "fast_reps"])
+        raise UserError("reps and fast_reps must be positive integers (e.g. reps 50000)",
+                        settings=["reps", "fast_reps"])
     fast_reps = min(fast_reps, reps)
     t_all = time.perf_counter()
     timings = {}

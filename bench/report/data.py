@@ -233,7 +233,8 @@ def load_episodes(path: str | Path):
     try:
         df = pd.read_csv(path)
     except FileNotFoundError:
-        raise UserError(f"episodes table {path} does not exist; run `bench evaluate` first or drop episodes_table", settings=["episodes_table"]) from None
+        raise UserError(f"episodes table {path} does not exist; run `bench evaluate` first or drop episodes_table",
+                        settings=["episodes_table"]) from None
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, OSError) as exc:
         raise UserError(f"episodes table {path} is unreadable ({type(exc).__name__}); re-run `bench evaluate`") from None
     missing = [c for c in ("env", "algo", "seed", "return") if c not in df.columns]
