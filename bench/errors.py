@@ -68,7 +68,7 @@ def name_flags(text: str, flags: dict[str, str]) -> str:
     if not flags:
         return text
     pattern = "|".join(re.escape(n) for n in sorted(flags, key=len, reverse=True))
-    return re.sub(rf"(?<![\w\-'./`\[])({pattern})(?![\w\-'/`\]])", lambda m: flags[m.group(1)], text)
+    return re.sub(rf"(?<![\w\-'./`\[])({pattern})(?![\w\-'/`\]]|\.\w)", lambda m: flags[m.group(1)], text)
 
 
 def disk_error_line(exc: BaseException) -> str | None:

@@ -46,7 +46,7 @@ def parse_sweep(text: str | None) -> tuple[str, list[float]] | None:
                 raise _sweep_error(text, " with finite numbers")
             if len(values) > MAX_SWEEP_VALUES:
                 raise UserError(f"sweep '{text}' has {len(values)} values (more than {MAX_SWEEP_VALUES}); "
-                                f"sweep fewer", settings=["sweep"])
+                                f"use fewer values", settings=["sweep"])
     except ValueError:
         raise _sweep_error(text) from None
     return name.strip(), values
@@ -77,9 +77,9 @@ def check_sweep(swept: tuple[str, list[float]], env_ids) -> dict[str, str]:
         bad = [v for v in values if not lo <= v <= hi]
         if bad:
             raise UserError(f"sweep {param}: {bad[0]:g} is outside {env_id}'s range [{lo:g}, {hi:g}]; "
-                            f"sweep values within it", settings=["sweep"])
+                            f"use values within it", settings=["sweep"])
         with_param.append(env_id)
     if not with_param and lacking:
-        raise UserError(f"sweep {param}: {next(iter(lacking.values()))}; sweep one of its task parameters "
+        raise UserError(f"sweep {param}: {next(iter(lacking.values()))}; choose one of its task parameters "
                         f"(see bench/registry.py ENVS)", settings=["sweep"])
     return lacking

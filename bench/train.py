@@ -361,7 +361,7 @@ def _checkpoint_file(run_dir: Path, path: Path, active: bool = True) -> Iterator
     except Exception as exc:  # noqa: BLE001 - zipfile, pickle, numpy, torch: each fails its own way
         if not active or isinstance(exc, UserError):
             raise
-        raise UserError(f"cannot resume '{run_dir}': its checkpoint {path.relative_to(run_dir)} does not load "
+        raise UserError(f"cannot continue '{run_dir}': its checkpoint {path.relative_to(run_dir)} does not load "
                         f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]}), so the checkpoint is corrupt; "
                         f"pass force instead of resume to start the run again from step 0",
                         settings=["force", "resume"]) from None

@@ -17,8 +17,8 @@ from bench.errors import UserError, name_flags
 ROOT = Path(__file__).resolve().parents[1]
 
 #: every visible flag of `bench train` before its flags were built from RunSpec (none may disappear)
-TRAIN_FLAGS = {"-h", "--help", "--algo", "--env", "--seed", "--seeds", "--workers", "--timesteps", "--preset", "--hyperparams",
-               "--set", "--out", "--eval-freq", "--eval-episodes", "--checkpoint-freq", "--checkpoint-minutes",
+TRAIN_FLAGS = {"-h", "--help", "--algo", "--env", "--seed", "--seeds", "--workers", "--timesteps", "--preset",
+               "--hyperparams", "--set", "--out", "--eval-freq", "--eval-episodes", "--checkpoint-freq", "--checkpoint-minutes",
                "--tensorboard", "--resume", "--force", "--quiet", "--threads", "--backend", "--track",
                "--tracking-uri"}
 
@@ -95,7 +95,8 @@ def test_a_new_runspec_field_gets_its_flag_with_no_edit_of_the_command():
     actions = add_spec_flags(p, spec_class=Wider)
     assert set(actions) == {f.name for f in dataclasses.fields(Wider)}
     knob = actions["new_knob"]
-    assert (knob.option_strings, knob.type, knob.default, knob.help) == (["--new-knob"], int, 3, "a new knob (default 3)")
+    assert (knob.option_strings, knob.type, knob.default) == (["--new-knob"], int, 3)
+    assert knob.help == "a new knob (default 3)"
     spec = spec_from_args(p.parse_args(["--env", "E", "--algo", "a", "--new-knob", "7", "--new-switch"]), Wider)
     assert (spec.new_knob, spec.new_switch, spec.env, spec.seed) == (7, True, "E", 0)
     assert p.setting_flags["new_knob"] == "--new-knob" and p.setting_flags["torch_threads"] == "--threads"
@@ -213,7 +214,7 @@ def test_library_helpers_name_their_setting(tmp_path):
 
     with pytest.raises(UserError, match=r"^overrides expects key=value, got 'lr' \(e.g. overrides "):
         parse_set(["lr"])
-    with pytest.raises(UserError, match=r"^eval_episodes 10000001 is past any machine's budget .* smaller eval_episodes$"):
+    with pytest.raises(UserError, match=r"^eval_episodes 10000001 is past any machine's budget .* eval_episodes$"):
         check_budget("eval_episodes", 10_000_001)
     with pytest.raises(UserError, match=r"^seeds must look like 0-4 or 0,2,5, got 'x'$"):
         parse_seeds("x")

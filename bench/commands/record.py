@@ -43,6 +43,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "clips: -ep<i> / -stage<k> added); anything else is a folder")
     p.add_argument("--size", default="320x240", metavar="WxH", help="frame size (default 320x240)")
     p.add_argument("--no-gif", action="store_true", help="MP4 only")
+    p.setting_flags = {"run_dir": "--run"}  # bench.record names the run folder run_dir
     p.set_defaults(func=run)
     return p
 

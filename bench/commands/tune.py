@@ -264,7 +264,8 @@ def run(args) -> int:
     settings = _settings(args, space)
     _check_outputs((settings.out, "--out"), (report_dir(args), "--report-dir"))  # before the study is touched
     check_tracking(settings.spec(settings.seeds[0], {}))  # --track: the store opened before any worker
-    study = open_study(args.storage, settings.study_name, settings, space, heartbeat_s=args.heartbeat)
+    study = open_study(args.storage, settings.study_name, settings, space, heartbeat_s=args.heartbeat,
+                       flag=lambda name: "--" + name.replace("_", "-"))  # a study's settings are tune's flags
     c = counts(study)
     print(f"study {settings.study_name} in {describe(args.storage)}: {c['COMPLETE']} complete, "
           f"{c['PRUNED']} pruned, {c['FAIL']} failed, {c['RUNNING']} running; target {args.trials}")

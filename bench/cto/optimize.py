@@ -117,7 +117,7 @@ class CTOConfig:
             raise UserError(f"start_base must be fit or policy, and policy needs starts; got '{self.start_base}'",
                             settings=["start_base", "starts"])
         if self.starts is not None and self.perturbations < 1:
-            raise UserError("starts needs perturbations K >= 1 (the K harvested starts of each generation)",
+            raise UserError("starts needs perturbations K >= 1 (each generation's K harvested start states)",
                             settings=["starts", "perturbations"])
         if not (0 < self.target <= 1):
             raise UserError(f"target must be in (0, 1] (a success rate), got {self.target}", settings=["target"])
@@ -310,7 +310,7 @@ def initial_means(cfg: CTOConfig) -> list[np.ndarray]:
         k = int(np.argmin(np.abs(buf.heights - h)))
         if abs(buf.heights[k] - h) > 1e-9 or par0["knot_steps"] != cfg.knot_steps:
             raise UserError(f"init {cfg.init} has no stage at height {h:g} m with knot spacing "
-                            f"{cfg.knot_steps}; pass a buffer with the same stages/max_height/knot_steps",
+                            f"{cfg.knot_steps}; pass a buffer with the same stages, max_height and knot_steps",
                             settings=["init", "stages", "max_height", "knot_steps"])
         kn = buf.arrays["params"][k][: par0["n_knots"] * CHANNELS].reshape(-1, CHANNELS)
         n = cfg.par.n_knots

@@ -46,10 +46,10 @@ def load_for(cfg):
     h = hv.load(cfg.starts)
     if h.manifest["env_id"] != cfg.env_id:
         raise UserError(f"starts {cfg.starts} was harvested on {h.manifest['env_id']}, not {cfg.env_id}; "
-                        f"pass task/env_version of the harvest or harvest again",
+                        f"pass the task and env_version of the harvest or harvest again",
                         settings=["starts", "task", "env_version"])
     if abs(h.manifest["cto_x"] - cfg.x) > 1e-12:
-        raise UserError(f"starts {cfg.starts} is in the frame of block x = {h.manifest['cto_x']:g}, "
+        raise UserError(f"starts {cfg.starts} is in the frame of a block at {h.manifest['cto_x']:g} m, "
                         f"not x {cfg.x:g}", settings=["starts", "x"])
     n = len(h.indices("opt"))
     if cfg.perturbations > n:

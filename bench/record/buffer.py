@@ -33,7 +33,7 @@ def record_buffer(buffer_dir, load: Callable[[Path], Any], stage: int | None = N
     buf = load(buffer_dir)
     n = len(buf)
     if stage is not None and not (0 <= stage < n):
-        raise UserError(f"stage {stage}: unknown stage; this buffer has stages 0-{n - 1} "
+        raise UserError(f"stage {stage}: not in this buffer, which has stages 0-{n - 1} "
                         f"(heights {', '.join(f'{h:g}' for h in buf.heights)} m)", settings=["stage"])
     folder, base = out_target(out, (buffer_dir if buffer_dir.is_dir() else buffer_dir.parent) / "videos")
     entry = get_env(buf.env_id)

@@ -68,8 +68,8 @@ def record_run(run_dir, episodes: int = 1, seed: int | None = None, out=None, se
                         settings=["reset_seed"])
     folder = RunFolder(run_dir)
     if not folder.has_manifest():
-        raise UserError(f"run '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "
-                        f"<env>/<algo>/seed<k>/ written by bench train", settings=["run"])
+        raise UserError(f"run_dir '{run_dir}' is not a run folder (no {MANIFEST}); pass a folder "
+                        f"<env>/<algo>/seed<k>/ written by bench train", settings=["run_dir"])
     # cheap checks first, then the GL backend (before anything imports MuJoCo), then the model
     try:
         manifest = read_manifest(run_dir)

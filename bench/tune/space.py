@@ -142,8 +142,8 @@ def _factors(expr: Any, where: str, name: str) -> list[str | int]:
 def _read(path: Path, text: str | None = None) -> dict[str, Any]:
     if text is None:
         if not path.is_file():
-            raise UserError(f"search space file '{path}' does not exist; pass an existing YAML file to space "
-                            f"or a packaged space ({', '.join(packaged_spaces())})", settings=["space"])
+            raise UserError(f"search-space file '{path}' does not exist; pass an existing YAML file to space "
+                            f"or a packaged one ({', '.join(packaged_spaces())})", settings=["space"])
         text = path.read_text()
     try:
         data = yaml.safe_load(text) or {}
@@ -173,7 +173,7 @@ def load_space(algo: str, user_file: Path | None = None) -> Space:
     if not (user and user.get("replace")):
         res = space_resource(space_name)
         if not res.is_file():
-            raise UserError(f"no search space for '{algo}' (the studies package has no {space_name}.yaml; it has "
+            raise UserError(f"no search-space file for '{algo}' (the studies package has no {space_name}.yaml; it has "
                             f"{', '.join(packaged_spaces()) or 'none'}); pass space FILE", settings=["space"])
         layers.append((Path(f"studies/{space_name}.yaml"), _read(Path(f"studies/{space_name}.yaml"),
                                                                  res.read_text())))

@@ -81,10 +81,10 @@ def open_storage(url: str | None, heartbeat_s: int = DEFAULT_HEARTBEAT_S):
         path.parent.mkdir(parents=True, exist_ok=True)
         return JournalStorage(JournalFileBackend(str(path)))
     except OSError as exc:
-        raise UserError(f"cannot open journal storage '{path}' ({exc.strerror or exc}); "
+        raise UserError(f"cannot open the journal file '{path}' ({exc.strerror or exc}); "
                         f"choose a writable storage path", settings=["storage"]) from None
     except optuna.exceptions.OptunaError as exc:
-        raise UserError(f"cannot open journal storage '{path}': {exc}") from None
+        raise UserError(f"cannot open the journal file '{path}': {exc}") from None
 
 
 # PostgreSQL advisory-lock key / MySQL named lock serialising Optuna's table creation

@@ -73,8 +73,9 @@ def objective_text(settings: TuneSettings) -> str:
 
 
 def open_study(url: str | None, name: str, settings: TuneSettings | None, space: Space | None,
-               pruner=None, sampler=None, heartbeat_s: int = 30, create: bool = True):
-    """Load study ``name`` (creating it if ``create``); UserError if it belongs to another algo/env."""
+               pruner=None, sampler=None, heartbeat_s: int = 30, create: bool = True, flag=str):
+    """Load study ``name`` (creating it if ``create``); UserError if it belongs to another algo/env
+    (:func:`check_identity`, whose advice names each setting as ``flag(name)``)."""
     import optuna
 
     storage = open_storage(url, heartbeat_s)
@@ -99,7 +100,7 @@ def open_study(url: str | None, name: str, settings: TuneSettings | None, space:
             else:
                 if create:  # an empty study without attributes: adopt it
                     _set_attrs(study, settings, space)
-        check_identity(study, settings, url)
+        check_identity(study, settings, url, flag)
     return study
 
 
@@ -110,19 +111,22 @@ def _set_attrs(study, settings: TuneSettings, space: Space) -> None:
         study.set_user_attr(key, attrs[key])
 
 
-def check_identity(study, settings: TuneSettings, url: str | None) -> None:
+def check_identity(study, settings: TuneSettings, url: str | None, flag=str) -> None:
+    """UserError unless ``study`` was made by bench tune for ``settings``' identity; the message names the
+    study's attribute that differs and advises the setting to change as ``flag(name)`` (default: the
+    setting's name; ``bench tune`` passes its flags)."""
     want = {"algo": settings.algo, "env": settings.env, "timesteps": settings.timesteps,
             "seeds_per_trial": len(settings.seeds), "aggregate": settings.aggregate,
             "objective_window": settings.window}
     have = study.user_attrs
     if any(key not in have for key in IDENTITY_KEYS):
         raise UserError(f"study '{study.study_name}' in {describe(url)} was not made by bench tune "
-                        f"(no algo/env attributes); choose another study_name", settings=["study_name"])
+                        f"(no algo/env attributes); choose another {flag('study_name')}")
     for key in IDENTITY_KEYS:
         if have[key] != want[key]:
             raise UserError(f"study '{study.study_name}' in {describe(url)} exists for {key} {have[key]!r}, "
-                            f"not {want[key]!r}; use {key} {have[key]} to continue it, or another study_name",
-                            settings=[key, "study_name"])
+                            f"not {want[key]!r}; use {flag(key)} {have[key]} to continue it, or another "
+                            f"{flag('study_name')}")
 
 
 def best_trial(study):
