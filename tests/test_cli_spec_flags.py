@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: every visible flag of `bench train` before its flags were built from RunSpec (none may disappear)
 TRAIN_FLAGS = {"-h", "--help", "--algo", "--env", "--seed", "--seeds", "--workers", "--timesteps", "--preset",
-               "--hyperparams", "--set", "--out", "--eval-freq", "--eval-episodes", "--checkpoint-freq", "--checkpoint-minutes",
+               "--hyperparams", "--set", "--out", "--eval-freq", "--eval-episodes", "--checkpoint-freq",
+               "--checkpoint-minutes",
                "--tensorboard", "--resume", "--force", "--quiet", "--threads", "--backend", "--track",
                "--tracking-uri"}
 
