@@ -8,6 +8,10 @@ recorded in run manifests use them: :func:`add_flag` registers such an old spell
 second option with the same destination, which behaves exactly as the new one and prints one
 ``warning: --old is deprecated; use --new`` line on stderr.
 
+The flags of :class:`bench.config.RunSpec`'s fields are built from the fields themselves
+(:func:`add_spec_flags`: name, type, default, ``metadata["help"]``) and read back into a RunSpec by
+:func:`spec_from_args`, so ``bench train`` has a flag for every field with no list of its own.
+
 Hand-written: argparse (3.11) has no deprecated *alias* of an option (3.13's ``deprecated=True``
 deprecates the whole option), and shtab / argcomplete only complete what argparse declares.
 """
@@ -163,8 +167,6 @@ def spec_from_args(args, spec_class=None, **given):
     """The RunSpec of a parsed ``bench train`` namespace: each field from its flag's value (``KEY=VALUE``
     items through :func:`bench.config.parse_set`, a turn-off switch negated, None for a field that
     takes no None: the field's default), ``given`` (values the command works out) first."""
-    import dataclasses
-
     from bench.config import parse_set
 
     fields, values = _spec_fields(spec_class), dict(given)

@@ -143,7 +143,7 @@ def _read(path: Path, text: str | None = None) -> dict[str, Any]:
     if text is None:
         if not path.is_file():
             raise UserError(f"search-space file '{path}' does not exist; pass an existing YAML file to space "
-                            f"or a packaged one ({', '.join(packaged_spaces())})", settings=["space"])
+                            f"or a packaged search-space name ({', '.join(packaged_spaces())})", settings=["space"])
         text = path.read_text()
     try:
         data = yaml.safe_load(text) or {}
