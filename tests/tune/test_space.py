@@ -106,7 +106,8 @@ def test_bad_space_files_are_one_line_errors(tmp_path, content, message):
 
 
 def test_missing_space_file(tmp_path):
-    with pytest.raises(UserError, match="does not exist; pass an existing YAML file to space or a packaged search-space name .*seed001_ppo"):
+    with pytest.raises(UserError, match="does not exist; pass an existing YAML file to space or a packaged "
+                                        "search-space name .*seed001_ppo"):
         load_space("ppo", tmp_path / "nope.yaml")
 
 
