@@ -27,9 +27,10 @@ from typing import Any
 import yaml
 
 from bench.errors import UserError
-from bench.io import atomic_write_text, ensure_writable_dir, read_json
+from bench.io import atomic_write_text, ensure_writable_dir
 
-__all__ = ["ZOO_ALGOS", "zoo_config", "model_card", "export_zoo"]
+__all__ = ["ZOO_ALGOS", "zoo_config", "model_card", "export_zoo", "finished_manifest", "card_metadata",
+           "hyperparameter_lines"]
 
 #: rl-zoo3's ALGOS names (rl_zoo3/utils.py)
 ZOO_ALGOS = ("a2c", "ars", "crossq", "ddpg", "dqn", "ppo", "ppo_lstm", "qrdqn", "sac", "td3", "tqc", "trpo")
@@ -44,6 +45,52 @@ def zoo_algo(algo: str) -> str:
         raise UserError(f"{algo} runs cannot be exported for rl-zoo3: its enjoy knows {', '.join(ZOO_ALGOS)} "
                         f"with their plain classes and no suite wrapper; export a run of one of those")
     return name
+
+
+def finished_manifest(run_dir: Path) -> dict[str, Any]:
+    """The manifest of a finished run folder with what an export copies (model.zip, and
+    vecnormalize.pkl when it normalised); :class:`UserError` naming what is missing otherwise."""
+    from bench.evaluate import COUNTED_STATUSES
+    from bench.runfolder import ManifestError, RunFolder
+
+    folder = RunFolder(run_dir)
+    if not folder.has_manifest():
+        raise UserError(f"'{run_dir}' is not a run folder (no manifest.json); pass a folder written by bench train")
+    try:
+        manifest = folder.read_manifest()
+    except ManifestError as exc:
+        raise UserError(f"run '{run_dir}': {exc}; pass a folder written by bench train") from None
+    if manifest.get("status") not in COUNTED_STATUSES or not folder.model.is_file():
+        raise UserError(f"run '{run_dir}' is not finished (status {manifest.get('status')}, "
+                        f"model.zip {'present' if folder.model.is_file() else 'missing'}); "
+                        f"finish it with bench train --resume first")
+    manifest["hyperparams"] = dict(manifest.get("hyperparams") or {})
+    if manifest["hyperparams"].get("normalize") and not folder.vecnormalize.is_file():
+        raise UserError(f"run '{run_dir}' normalised observations but has no vecnormalize.pkl; it cannot be played")
+    return manifest
+
+
+def card_metadata(model_name: str, env: str, mean_std: tuple[float, float] | None,
+                  tags: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A Hugging Face model card's YAML metadata as huggingface_sb3 writes it for an SB3 model: the
+    library, the tags, and a ``model-index`` whose metric ``mean_reward`` is "mean +/- std"."""
+    meta: dict[str, Any] = {"library_name": "stable-baselines3",
+                            "tags": [env, "deep-reinforcement-learning", "reinforcement-learning", "stable-baselines3",
+                                     *tags]}
+    if mean_std is not None:
+        meta["model-index"] = [{"name": model_name, "results": [{
+            "task": {"type": "reinforcement-learning", "name": "reinforcement-learning"},
+            "dataset": {"name": env, "type": env},
+            "metrics": [{"type": "mean_reward", "name": "mean_reward",
+                         "value": f"{mean_std[0]:.2f} +/- {mean_std[1]:.2f}"}]}]}]
+    return meta
+
+
+def hyperparameter_lines(manifest: dict[str, Any]) -> list[str]:
+    """The model card's hyperparameter table: every resolved value with where it came from."""
+    hp, sources = manifest["hyperparams"], manifest.get("hyperparams_sources") or {}
+    return ["## Hyperparameters", "", "| key | value | source |", "|---|---|---|",
+            *(f"| {k} | `{hp[k]!r}` | {sources.get(k, '-')} |" for k in sorted(hp))]
 
 
 def zoo_config(manifest: dict[str, Any]) -> dict[str, Any]:
@@ -75,7 +122,7 @@ def zoo_config(manifest: dict[str, Any]) -> dict[str, Any]:
     return dict(sorted(cfg.items()))
 
 
-def _zoo_args(manifest: dict[str, Any], algo: str, env_kwargs: dict | None) -> dict[str, Any]:
+def zoo_args(manifest: dict[str, Any], algo: str, env_kwargs: dict | None) -> dict[str, Any]:
     """args.yml: the zoo arguments ``enjoy`` reads (``env_kwargs``) and the ones it records."""
     return {"algo": algo, "env": manifest["env"], "env_kwargs": env_kwargs or None, "seed": manifest["seed"],
             "n_timesteps": int(manifest["timesteps"]), "eval_freq": manifest.get("eval_freq"),
@@ -100,18 +147,10 @@ def _final_eval(run_dir: Path) -> tuple[int, int, float, float, int] | None:
 
 def model_card(manifest: dict[str, Any], run_dir: Path, algo: str, out: Path, exp_id: int) -> str:
     """README.md of the export: a Hugging Face model card (YAML metadata, then Markdown)."""
-    env, hp = manifest["env"], manifest["hyperparams"]
-    sources = manifest.get("hyperparams_sources") or {}
+    env = manifest["env"]
     final = _final_eval(run_dir)
     versions = manifest.get("versions") or {}
-    meta: dict[str, Any] = {"library_name": "stable-baselines3",
-                            "tags": [env, "deep-reinforcement-learning", "reinforcement-learning", "stable-baselines3"]}
-    if final:
-        meta["model-index"] = [{"name": algo.upper(), "results": [{
-            "task": {"type": "reinforcement-learning", "name": "reinforcement-learning"},
-            "dataset": {"name": env, "type": env},
-            "metrics": [{"type": "mean_reward", "name": "mean_reward",
-                         "value": f"{final[2]:.2f} +/- {final[3]:.2f}"}]}]}]
+    meta = card_metadata(algo.upper(), env, final[2:4] if final else None)
     lines = ["---", yaml.safe_dump(meta, sort_keys=False).rstrip(), "---", "",
              f"# {algo.upper()} on {env}", "",
              f"A {manifest.get('algo_class', algo)} policy for `{env}`, trained by the locomotion benchmark suite "
@@ -138,17 +177,16 @@ def model_card(manifest: dict[str, Any], run_dir: Path, algo: str, out: Path, ex
               f"| wall time | {manifest.get('wall_time_s')} s ({manifest.get('steps_per_s')} steps/s) |",
               f"| git commit | {manifest.get('git_commit')} |",
               "| versions | " + ", ".join(f"{k} {versions[k]}" for k in sorted(versions)) + " |", "",
-              "## Hyperparameters", "", "| key | value | source |", "|---|---|---|"]
-    lines += [f"| {k} | `{hp[k]!r}` | {sources.get(k, '-')} |" for k in sorted(hp)]
+              *hyperparameter_lines(manifest)]
     lines += ["", "## Usage", "", "```bash",
               f"python -m rl_zoo3.enjoy --algo {algo} --env {env} -f {out} --exp-id {exp_id} --no-render"
-              + (" --gym-packages envs" if _register_module(env) else ""),
+              + (" --gym-packages envs" if register_module(env) else ""),
               "```", "", "or, with the suite installed, on the run folder itself:", "", "```python",
               "import bench", "model, env = bench.load_run(RUN_DIR)", "```", ""]
     return "\n".join(lines)
 
 
-def _register_module(env: str) -> str | None:
+def register_module(env: str) -> str | None:
     from bench.registry import get_env
 
     return get_env(env).register_module
@@ -156,26 +194,17 @@ def _register_module(env: str) -> str | None:
 
 def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     """Write ``run_dir`` in rl-zoo3's layout under ``out``; return ``<out>/<algo>/<env>_<exp_id>``."""
-    from bench.evaluate import COUNTED_STATUSES
     from bench.lock import exclusive
     from bench.registry import get_env
 
     run_dir, out = Path(run_dir), Path(out)
-    if not (run_dir / "manifest.json").is_file():
-        raise UserError(f"'{run_dir}' is not a run folder (no manifest.json); pass a folder written by bench train")
-    manifest = read_json(run_dir / "manifest.json")
-    if manifest.get("status") not in COUNTED_STATUSES or not (run_dir / "model.zip").is_file():
-        raise UserError(f"run '{run_dir}' is not finished (status {manifest.get('status')}, "
-                        f"model.zip {'present' if (run_dir / 'model.zip').is_file() else 'missing'}); "
-                        f"finish it with bench train --resume first")
-    hp = manifest.get("hyperparams") or {}
-    if hp.get("normalize") and not (run_dir / "vecnormalize.pkl").is_file():
-        raise UserError(f"run '{run_dir}' normalised observations but has no vecnormalize.pkl; it cannot be played")
+    manifest = finished_manifest(run_dir)
+    hp = manifest["hyperparams"]
     if exp_id < 1:
         raise UserError(f"--exp-id must be >= 1 (rl-zoo3's <env>_<id> folders), got {exp_id}")
     algo, env = zoo_algo(manifest["algo"]), manifest["env"]
     config = zoo_config(manifest)
-    args = _zoo_args(manifest, algo, dict(get_env(env).make_kwargs or {}))
+    args = zoo_args(manifest, algo, dict(get_env(env).make_kwargs or {}))
     card = model_card(manifest, run_dir, algo, out, exp_id)
     parent = out / algo
     target = parent / f"{env}_{exp_id}"
