@@ -38,6 +38,16 @@ ONE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_
 _FLAX_ACTIVATIONS = {"tanh": "tanh", "relu": "relu", "elu": "elu", "leaky_relu": "leaky_relu", "gelu": "gelu"}
 # suite keys that become policy_kwargs of the same name (bench.config.model_kwargs)
 _POLICY_KEYS = ("net_arch", "activation_fn", "log_std_init", "ortho_init")
+#: sb3-contrib policy kwargs that SBX's policies take under other conventions: key -> (the SBX policy
+#: kwargs it becomes, translation).  CrossQ's batch renormalisation: torch's momentum is the weight of
+#: the new batch (sb3-contrib default 0.01), flax's the weight of the running average (SBX default
+#: 0.99); sb3-contrib's one batch_norm switch covers actor and critic, SBX has one for each.
+SBX_POLICY_TRANSLATIONS = {
+    "batch_norm_momentum": ({"batch_norm_momentum"}, lambda m: {"batch_norm_momentum": 1.0 - m}),
+    "batch_norm": ({"batch_norm", "batch_norm_actor"}, lambda on: {"batch_norm": on, "batch_norm_actor": on}),
+}
+# sb3-contrib policy kwargs SBX fixes (not a policy argument there): accepted only at SBX's value
+_SBX_FIXED_POLICY_KWARGS = {"batch_norm_eps": 1e-3}  # sbx.common.jax_layers.BatchRenorm's epsilon
 
 __all__ = ["BACKENDS", "DEFAULT_BACKEND", "check_backend", "check_hyperparams", "check_resume_backend", "class_path",
            "manifest_backend", "manifest_class", "model_class", "model_kwargs", "versions"]
@@ -125,11 +135,13 @@ def versions(backend: str) -> dict[str, str]:
 
 
 def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
-                      sources: dict[str, str] | None = None) -> None:
+                      sources: dict[str, str] | None = None, varied=()) -> None:
     """Raise :class:`UserError` for the first resolved hyperparameter the backend's class does not
     take: a constructor argument of the SB3 class missing from SBX's signature that is set to
-    anything but the SB3 default, a policy it has no alias for, or a policy kwarg its policy
-    class's signature lacks.  ``sources``: where each value came from, for the message."""
+    anything but the SB3 default (or is in ``varied``, a search space's keys, whatever its value
+    here), a policy it has no alias for, or a policy kwarg its policy class's signature lacks and
+    cannot be translated to (:data:`SBX_POLICY_TRANSLATIONS`).  ``sources``: where each value came
+    from, for the message."""
     if backend == DEFAULT_BACKEND:
         return
     from bench.config import SUITE_KEYS, algo_schema
@@ -140,7 +152,7 @@ def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
     suite = set(SUITE_KEYS) | set(algo.extra_schema())
     where = sources or {}
     for key, value in hp.items():
-        if key in suite or key in takes or key not in schema or value == schema[key][1]:
+        if key in suite or key in takes or key not in schema or (value == schema[key][1] and key not in varied):
             continue
         raise UserError(f"hyperparameter '{key}' ({value!r}, from {where.get(key, 'the spec')}) is not taken by "
                         f"{name}; remove it or train with --backend {DEFAULT_BACKEND}")
@@ -149,9 +161,17 @@ def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
         raise UserError(f"policy '{hp.get('policy')}' is not one of {name}'s ({', '.join(aliases)}); set "
                         f"policy to one of those or train with --backend {DEFAULT_BACKEND}")
     policy_takes = _init_params(aliases[hp["policy"]])
-    asked = [k for k in _POLICY_KEYS if hp.get(k) is not None] + list(hp.get("policy_kwargs_extra") or {})
+    extra = hp.get("policy_kwargs_extra") or {}
+    asked = [k for k in _POLICY_KEYS if hp.get(k) is not None] + list(extra)
     for key in asked:
-        if key not in policy_takes:
+        fixed = _SBX_FIXED_POLICY_KWARGS.get(key)
+        if fixed is not None and key not in policy_takes and extra.get(key) != fixed:
+            raise UserError(f"policy kwarg '{key}' ({extra.get(key)!r}, from "
+                            f"{where.get('policy_kwargs_extra', 'the spec')}) has no counterpart in {name}, which "
+                            f"fixes it at {fixed!r}; set it to {fixed!r}, remove it, or train with --backend "
+                            f"{DEFAULT_BACKEND}")
+        if key not in policy_takes and key not in _SBX_FIXED_POLICY_KWARGS and not (
+                key in SBX_POLICY_TRANSLATIONS and SBX_POLICY_TRANSLATIONS[key][0] <= policy_takes):
             raise UserError(f"policy kwarg '{key}' (from {where.get(key, where.get('policy_kwargs_extra', 'the spec'))}) "
                             f"is not taken by {name}'s {aliases[hp['policy']].__name__}; remove it or train with "
                             f"--backend {DEFAULT_BACKEND}")
@@ -177,6 +197,13 @@ def model_kwargs(algo: AlgoEntry, hp: dict[str, Any], backend: str, action_dim: 
         import flax.linen as fnn
 
         kwargs["policy_kwargs"]["activation_fn"] = getattr(fnn, _FLAX_ACTIVATIONS[hp["activation_fn"]])
+    policy = kwargs.get("policy_kwargs") or {}
+    takes = _init_params(getattr(model_class(algo, backend), "policy_aliases", {}).get(hp.get("policy"), object))
+    for key in [k for k in policy if k in _SBX_FIXED_POLICY_KWARGS and k not in takes]:
+        del policy[key]  # at SBX's fixed value (check_hyperparams refused any other)
+    for key, (needs, translate) in SBX_POLICY_TRANSLATIONS.items():
+        if key in policy and needs <= takes:
+            policy.update(translate(policy.pop(key)))
     return kwargs
 
 

@@ -149,3 +149,59 @@ def test_a_grid_cell_trained_with_another_backend_is_refused_not_skipped(tmp_pat
                                         r"use another --out, or --force to retrain the grid"):
         plan(sbx_grid, tmp_path)
     assert [c.action for c in plan(sbx_grid, tmp_path, force=True)] == ["train"]
+
+
+def test_crossq_batch_norm_kwargs_are_translated_to_sbx_conventions():
+    _sbx()
+    # sb3-contrib (torch): momentum is the new batch's weight and one switch covers actor and critic;
+    # SBX (flax): momentum is the running average's weight, and the actor has its own switch
+    hp = resolve_hyperparams("crossq", "Pendulum-v1", "sb3", None,
+                             {"policy_kwargs_extra": {"batch_norm_momentum": 0.02, "batch_norm": False,
+                                                      "batch_norm_eps": 0.001}})
+    check_hyperparams(get_algo("crossq"), hp, "sbx")
+    policy = model_kwargs(get_algo("crossq"), hp, "sbx", action_dim=1)["policy_kwargs"]
+    assert policy == {"batch_norm_momentum": pytest.approx(0.98), "batch_norm": False, "batch_norm_actor": False}
+    # SB3's own kwargs keep sb3-contrib's spelling
+    from bench.config import model_kwargs as sb3_kwargs
+
+    assert sb3_kwargs("crossq", hp, 1)["policy_kwargs"]["batch_norm_momentum"] == 0.02
+
+
+def test_what_sbx_tqc_and_crossq_lack_is_one_error_line(tmp_path, capsys):
+    sbx = _sbx()
+    out = tmp_path / "runs"
+    assert main(["train", "--algo", "crossq", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
+                 "--out", str(out), "--set", "policy_kwargs_extra={batch_norm_eps: 1.0e-5}"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: policy kwarg 'batch_norm_eps' (1e-05, from --set) has no counterpart in sbx's CrossQ (sbx-rl "
+        f"{sbx.__version__}), which fixes it at 0.001; set it to 0.001, remove it, or train with --backend sb3")
+    assert main(["train", "--algo", "tqc", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
+                 "--out", str(out), "--set", "target_update_interval=2"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: hyperparameter 'target_update_interval' (2, from --set) is not taken by sbx's TQC (sbx-rl "
+        f"{sbx.__version__}); remove it or train with --backend sb3")
+    with pytest.raises(UserError, match=r"policy kwarg 'batch_norm_momentum' .* is not taken by sbx's TQC"):
+        check_hyperparams(get_algo("tqc"), {**resolve_hyperparams("tqc", "Pendulum-v1"),
+                                            "policy_kwargs_extra": {"batch_norm_momentum": 0.01}}, "sbx")
+    assert not out.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo, extra, attrs", [
+    ("tqc", {"n_quantiles": 10}, {"n_quantiles": 10, "top_quantiles_to_drop_per_net": 3}),
+    ("crossq", {"batch_norm_momentum": 0.02}, {"batch_norm_momentum": pytest.approx(0.98)}),
+])
+def test_sbx_tqc_and_crossq_train_record_their_class_and_load_with_plain_sbx(tmp_path, algo, extra, attrs):
+    sbx = _sbx()
+    over = {"learning_starts": 100, "batch_size": 32, "buffer_size": 1000, "net_arch": [32], "policy_kwargs_extra": extra}
+    if algo == "tqc":
+        over["top_quantiles_to_drop_per_net"] = 3
+    result = train(_spec(tmp_path, algo=algo, timesteps=300, eval_freq=300, checkpoint_freq=0, overrides=over))
+    cls = getattr(sbx, {"tqc": "TQC", "crossq": "CrossQ"}[algo])
+    m = result.manifest
+    assert (m["backend"], m["algo_class"], m["status"], m["steps_done"]) == ("sbx", f"sbx:{cls.__name__}",
+                                                                            "complete", 300)
+    model = cls.load(str(result.run_dir / "model.zip"), device="cpu")
+    assert type(model) is cls and model.num_timesteps == 300
+    assert {k: getattr(model.policy, k) for k in attrs} == attrs
+    assert len(pd.read_csv(result.run_dir / "eval.csv")) == 4  # steps 0 and 300, 2 episodes each

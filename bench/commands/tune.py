@@ -90,8 +90,10 @@ def add_parser(subparsers) -> None:
                         "after 4 missed heartbeats (default 30)")
     p.add_argument("--keep-checkpoints", action="store_true", help="keep trials' checkpoints/ folders")
     p.add_argument("--quiet", action="store_true", help="no line per finished trial")
+    from bench.backend import add_argument as add_backend_argument
     from bench.track import add_arguments as add_tracking_arguments
 
+    add_backend_argument(p)
     add_tracking_arguments(p)
     p.set_defaults(func=run)
 
@@ -133,7 +135,7 @@ def _settings(args, space):
                         study_name=args.study_name or f"{algo}-{env}", preset=args.preset, eval_freq=eval_freq,
                         eval_episodes=args.eval_episodes, aggregate=args.aggregate, window=args.objective_window,
                         keep_checkpoints=args.keep_checkpoints, base_hp=base, track=args.track,
-                        tracking_uri=args.tracking_uri)
+                        tracking_uri=args.tracking_uri, backend=args.backend)
 
 
 def _check_numbers(args) -> None:
@@ -165,7 +167,13 @@ def _space(args, algo: str):
         raise UserError("every parameter of the search space is fixed by --set; leave at least one to tune")
     # unknown keys / bad types in the space fail now, before any worker starts
     base = resolve_hyperparams(algo, args.env, args.preset)
-    resolve_hyperparams(algo, args.env, args.preset, None, midpoint(space, base))
+    point = resolve_hyperparams(algo, args.env, args.preset, None, midpoint(space, base))
+    if args.backend != "sb3":  # what the backend's class lacks (bench.backend), whatever a trial samples
+        from bench.backend import check_hyperparams
+        from bench.registry import get_algo
+
+        check_hyperparams(get_algo(algo), point, args.backend, {k: "the search space" for k in space.params},
+                          varied=space.params)
     return space
 
 
@@ -260,8 +268,10 @@ def run(args) -> int:
         raise UserError("--algo and --env are required (e.g. bench tune --algo ppo --env Hopper-v5 "
                         "--trials 20 --timesteps 100000)")
     _check_numbers(args)
+    from bench.backend import check_backend
     from bench.registry import get_algo
 
+    check_backend(args.backend, get_algo(args.algo))
     space = _space(args, get_algo(args.algo).name)
     settings = _settings(args, space)
     _check_outputs((settings.out, "--out"), (report_dir(args), "--report-dir"))  # before the study is touched

@@ -82,6 +82,7 @@ def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
     """One :class:`bench.grid.pool.Job` per seed, running :func:`final_seed` (resume or retrain, as
     :func:`_reusable` decides from the folder's manifest)."""
     from bench.grid.pool import Job
+    from bench.tune.study import study_backend
 
     a = study.user_attrs
     key = final_key(study, best_file, timesteps)
@@ -96,7 +97,8 @@ def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
         spec = RunSpec(env=a["env"], algo=a["algo"], seed=seed, timesteps=timesteps,
                        preset=a.get("preset", "tuned"), hyperparams_file=best_file, out=out,
                        eval_freq=eval_freq, eval_episodes=a.get("eval_episodes"),
-                       resume=reuse, force=not reuse, progress=False, torch_threads=1)
+                       resume=reuse, force=not reuse, progress=False, torch_threads=1,
+                       backend=study_backend(study))
         jobs.append(Job(seed, "bench.tune.final:final_seed", (spec, str(run_dir), extra, episodes)))
     return jobs
 

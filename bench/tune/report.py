@@ -58,7 +58,8 @@ def best_file_data(study, trial=None) -> dict[str, Any]:
     return {
         "study": study.study_name, "algo": a["algo"], "env": a["env"], "trial": trial.number,
         "value": float(trial.value), "objective": a.get("objective"), "timesteps": a.get("timesteps"),
-        "seeds": a.get("seeds"), "preset": a.get("preset"), "suite_version": a.get("suite_version"),
+        "seeds": a.get("seeds"), "preset": a.get("preset"), "backend": a.get("backend") or "sb3",
+        "suite_version": a.get("suite_version"),
         "tuned": sorted(trial.params), "hyperparams": keep,
     }
 
@@ -78,7 +79,8 @@ def write_best_file(study, path: Path) -> Path | None:
         return None
     data = best_file_data(study)
     head = (f"# Best trial of Optuna study '{data['study']}' (bench tune). Train it with:\n"
-            f"#   bench train --algo {data['algo']} --env {data['env']} --hyperparams {command_path(path)}\n"
+            f"#   bench train --algo {data['algo']} --env {data['env']} --hyperparams {command_path(path)}"
+            + (f" --backend {data['backend']}" if data["backend"] != "sb3" else "") + "\n"
             f"# 'hyperparams' = preset '{data['preset']}' + the trial's fixed and sampled values.\n")
     atomic_write_text(path, head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
     return path
@@ -291,7 +293,7 @@ def _write_summary(study, df, imp, path: Path, evaluator: str = "fANOVA") -> Pat
     t = best_trial(study)
     lines = [f"# Study {study.study_name}", "",
              f"- algo {a.get('algo')}, env {a.get('env')}, {a.get('timesteps')} steps per trial, "
-             f"seeds {a.get('seeds')}, preset {a.get('preset')}",
+             f"seeds {a.get('seeds')}, preset {a.get('preset')}, backend {a.get('backend') or 'sb3'}",
              f"- objective: {a.get('objective')}",
              f"- trials: {c['COMPLETE']} complete, {c['PRUNED']} pruned, {c['FAIL']} failed, "
              f"{c['RUNNING']} running",

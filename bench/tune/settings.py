@@ -56,6 +56,7 @@ class TuneSettings:
     base_hp: dict[str, Any] = field(default_factory=dict)
     track: str | None = None  # --track mlflow: every trial run (and seed) logged (bench.track)
     tracking_uri: str | None = None
+    backend: str = "sb3"  # --backend sb3|sbx: every trial's (and the final runs') implementation (bench.backend)
 
     def trial_dir(self, number: int) -> Path:
         return Path(self.out) / self.env / self.algo / f"tune-{self.study_name}" / f"trial{number}"
@@ -64,4 +65,5 @@ class TuneSettings:
         return RunSpec(env=self.env, algo=self.algo, seed=seed, timesteps=self.timesteps, preset=self.preset,
                        overrides=dict(hp), out=Path(self.out), eval_freq=self.eval_freq,
                        eval_episodes=self.eval_episodes, checkpoint_freq=0, checkpoint_minutes=0,
-                       force=True, progress=False, torch_threads=1, track=self.track, tracking_uri=self.tracking_uri)
+                       force=True, progress=False, torch_threads=1, track=self.track, tracking_uri=self.tracking_uri,
+                       backend=self.backend)

@@ -62,7 +62,7 @@ def study_attrs(settings: TuneSettings, space: Space) -> dict[str, Any]:
             "objective_window": settings.window, "seeds": settings.seeds, "preset": settings.preset,
             "eval_freq": settings.eval_freq, "eval_episodes": settings.eval_episodes,
             "objective": objective_text(settings), "space": space.to_dict(),
-            "suite_version": __version__}
+            "suite_version": __version__, "backend": settings.backend}
 
 
 def objective_text(settings: TuneSettings) -> str:
@@ -105,7 +105,7 @@ def open_study(url: str | None, name: str, settings: TuneSettings | None, space:
 
 def _set_attrs(study, settings: TuneSettings, space: Space) -> None:
     attrs = study_attrs(settings, space)
-    for key in ("space", "objective", "suite_version", "seeds", "preset", "eval_freq", "eval_episodes",
+    for key in ("space", "objective", "suite_version", "seeds", "preset", "eval_freq", "eval_episodes", "backend",
                 *IDENTITY_KEYS):  # identity last: a study with them is complete
         study.set_user_attr(key, attrs[key])
 
@@ -118,12 +118,21 @@ def check_identity(study, settings: TuneSettings, url: str | None) -> None:
     if any(key not in have for key in IDENTITY_KEYS):
         raise UserError(f"study '{study.study_name}' in {describe(url)} was not made by bench tune "
                         f"(no algo/env attributes); choose another --study-name")
+    if study_backend(study) != settings.backend:  # studies made before --backend: sb3
+        raise UserError(f"study '{study.study_name}' in {describe(url)} was tuned with --backend "
+                        f"{study_backend(study)}, not {settings.backend}; pass --backend {study_backend(study)} to "
+                        f"continue it, or another --study-name")
     flags = {"seeds_per_trial": "--seeds-per-trial", "objective_window": "--objective-window"}
     for key in IDENTITY_KEYS:
         if have[key] != want[key]:
             raise UserError(f"study '{study.study_name}' in {describe(url)} exists for {key} {have[key]!r}, "
                             f"not {want[key]!r}; use {flags.get(key, '--' + key)} {have[key]} to continue it, "
                             f"or another --study-name")
+
+
+def study_backend(study) -> str:
+    """The backend a study's trials train with (``sb3`` for studies made before ``--backend``)."""
+    return str(study.user_attrs.get("backend") or "sb3")
 
 
 def best_trial(study):
