@@ -35,6 +35,13 @@ def _spec(out, **kw):
     return RunSpec(**base)
 
 
+def _train_error(capsys, out, algo: str, setting: str) -> str:
+    """The one stderr line of `bench train --backend sbx --set SETTING`, which must exit 2."""
+    assert main(["train", "--algo", algo, "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
+                 "--out", str(out), "--set", setting]) == 2
+    return capsys.readouterr().err.strip()
+
+
 @pytest.mark.slow
 def test_sbx_sac_run_records_its_backend_reloads_evaluates_and_resumes(tmp_path, capsys):
     sbx = _sbx()
@@ -94,11 +101,10 @@ def test_an_algorithm_sbx_lacks_is_one_error_line_and_writes_nothing(tmp_path, c
 def test_a_hyperparameter_sbx_lacks_is_refused_with_its_source(tmp_path, capsys):
     sbx = _sbx()
     out = tmp_path / "runs"
-    assert main(["train", "--algo", "sac", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
-                 "--out", str(out), "--set", "target_update_interval=2"]) == 2
-    assert capsys.readouterr().err.strip() == (
-        f"error: hyperparameter 'target_update_interval' (2, from --set) is not taken by sbx's SAC (sbx-rl "
-        f"{sbx.__version__}); remove it or train with --backend sb3")
+    for algo, cls in (("sac", "SAC"), ("tqc", "TQC")):  # SAC's and TQC's, both sb3 arguments SBX lacks
+        assert _train_error(capsys, out, algo, "target_update_interval=2") == (
+            f"error: hyperparameter 'target_update_interval' (2, from --set) is not taken by sbx's {cls} (sbx-rl "
+            f"{sbx.__version__}); remove it or train with --backend sb3")
     # the same value at SB3's default is no setting at all: nothing to refuse, nothing passed
     hp = resolve_hyperparams("sac", "Pendulum-v1", "tuned", None, {"target_update_interval": 1})
     check_hyperparams(get_algo("sac"), hp, "sbx")
@@ -167,19 +173,12 @@ def test_crossq_batch_norm_kwargs_are_translated_to_sbx_conventions():
     assert sb3_kwargs("crossq", hp, 1)["policy_kwargs"]["batch_norm_momentum"] == 0.02
 
 
-def test_what_sbx_tqc_and_crossq_lack_is_one_error_line(tmp_path, capsys):
+def test_crossq_and_tqc_policy_kwargs_sbx_lacks_are_one_error_line(tmp_path, capsys):
     sbx = _sbx()
     out = tmp_path / "runs"
-    assert main(["train", "--algo", "crossq", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
-                 "--out", str(out), "--set", "policy_kwargs_extra={batch_norm_eps: 1.0e-5}"]) == 2
-    assert capsys.readouterr().err.strip() == (
+    assert _train_error(capsys, out, "crossq", "policy_kwargs_extra={batch_norm_eps: 1.0e-5}") == (
         f"error: policy kwarg 'batch_norm_eps' (1e-05, from --set) has no counterpart in sbx's CrossQ (sbx-rl "
         f"{sbx.__version__}), which fixes it at 0.001; set it to 0.001, remove it, or train with --backend sb3")
-    assert main(["train", "--algo", "tqc", "--env", "Pendulum-v1", "--backend", "sbx", "--timesteps", "64",
-                 "--out", str(out), "--set", "target_update_interval=2"]) == 2
-    assert capsys.readouterr().err.strip() == (
-        f"error: hyperparameter 'target_update_interval' (2, from --set) is not taken by sbx's TQC (sbx-rl "
-        f"{sbx.__version__}); remove it or train with --backend sb3")
     with pytest.raises(UserError, match=r"policy kwarg 'batch_norm_momentum' .* is not taken by sbx's TQC"):
         check_hyperparams(get_algo("tqc"), {**resolve_hyperparams("tqc", "Pendulum-v1"),
                                             "policy_kwargs_extra": {"batch_norm_momentum": 0.01}}, "sbx")
