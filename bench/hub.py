@@ -162,12 +162,16 @@ def hub_card(manifest: dict[str, Any], results: dict[str, Any], algo: str, clip:
               "from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize", "",
               f'model = {cls}.load("{name}.zip")',
               f'env = DummyVecEnv([lambda: gym.make("{env}")])', vecnorm.rstrip("\n"),
-              "obs = env.reset()", "action, _ = model.predict(obs, deterministic=True)", "```", "",
-              "With rl-zoo3, after uploading this folder as `ORG/" + name + "`:", "", "```bash",
-              f"python -m rl_zoo3.load_from_hub --algo {algo} --env {env} -orga ORG -f logs/",
-              f"python -m rl_zoo3.enjoy --algo {algo} --env {env} -f logs/"
-              + (" --gym-packages envs" if gym_import else ""), "```", "",
-              "## Training", "", "| | |", "|---|---|",
+              "obs = env.reset()", "action, _ = model.predict(obs, deterministic=True)", "```", ""]
+    if backend == "sb3":
+        lines += ["With rl-zoo3, after uploading this folder as `ORG/" + name + "`:", "", "```bash",
+                  f"python -m rl_zoo3.load_from_hub --algo {algo} --env {env} -orga ORG -f logs/",
+                  f"python -m rl_zoo3.enjoy --algo {algo} --env {env} -f logs/"
+                  + (" --gym-packages envs" if gym_import else ""), "```", ""]
+    else:  # rl-zoo3's ALGOS are SB3's classes: its enjoy cannot load an SBX model
+        lines += [f"rl-zoo3's `load_from_hub` reads this folder, but its `enjoy` loads SB3's classes: load this "
+                  f"{backend} model with `{module}.{cls}.load` as above.", ""]
+    lines += ["## Training", "", "| | |", "|---|---|",
               f"| algorithm | {manifest['algo']} (`{manifest.get('algo_class')}`, backend {backend}) |",
               f"| budget | {manifest.get('timesteps'):,} steps ({manifest.get('steps_done'):,} done, "
               f"status {manifest.get('status')}) |",

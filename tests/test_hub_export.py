@@ -198,3 +198,14 @@ def test_an_export_that_fails_midway_leaves_the_old_folder_and_no_half_one(run_d
         export_hub(run_dir, out, force=True)
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == [".hub.lock", "hub"]
+
+
+def test_an_sbx_runs_card_tags_it_and_loads_it_with_sbx(run_dir):
+    from bench.export import finished_manifest
+    from bench.hub import hub_card, hub_results
+
+    manifest = {**finished_manifest(run_dir), "backend": "sbx", "algo_class": "sbx:PPO"}
+    card = hub_card(manifest, hub_results(run_dir, manifest), "ppo", None)
+    assert _front_matter(card)["tags"][-1] == "sbx"
+    assert "from sbx import PPO\n" in card and 'model = PPO.load("ppo-Pendulum-v1.zip")' in card
+    assert "load this sbx model with `sbx.PPO.load` as above" in card and "rl_zoo3.enjoy" not in card
