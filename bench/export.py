@@ -11,7 +11,7 @@ and its ``push_to_hub`` read::
       <env>/vecnormalize.pkl     the run's VecNormalize statistics (runs that normalise)
       README.md                  model card: env, algo, budget, evaluation with its interval,
                                  hyperparameters with their sources, commit, versions
-      manifest.json, eval.csv    the run's own records, unchanged
+      manifest, eval.csv         the run's own records (bench.runfolder's MANIFEST, EVAL_CSV), unchanged
 
 The folder is written beside its final place and renamed into it, so an interrupted export
 leaves no half folder that ``enjoy`` would pick as the latest experiment.
@@ -27,7 +27,8 @@ from typing import Any
 import yaml
 
 from bench.errors import UserError
-from bench.io import atomic_write_text, ensure_writable_dir, read_json
+from bench.io import atomic_write_text, ensure_writable_dir
+from bench.runfolder import EVAL_CSV, MANIFEST, MODEL, VECNORMALIZE, RunFolder
 
 __all__ = ["ZOO_ALGOS", "zoo_config", "model_card", "export_zoo"]
 
@@ -87,7 +88,7 @@ def _final_eval(run_dir: Path) -> tuple[int, int, float, float, int] | None:
     """(step, episodes, mean, std ddof=1, number of evaluations) of eval.csv's last evaluation."""
     import pandas as pd
 
-    path = run_dir / "eval.csv"
+    path = RunFolder(run_dir).eval_csv
     if not path.is_file():
         return None
     df = pd.read_csv(path)
@@ -161,16 +162,17 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     from bench.registry import get_env
 
     run_dir, out = Path(run_dir), Path(out)
-    if not (run_dir / "manifest.json").is_file():
-        raise UserError(f"'{run_dir}' is not a run folder (no manifest.json); pass a folder written by bench train")
-    manifest = read_json(run_dir / "manifest.json")
-    if manifest.get("status") not in COUNTED_STATUSES or not (run_dir / "model.zip").is_file():
+    folder = RunFolder(run_dir)
+    if not folder.has_manifest():
+        raise UserError(f"'{run_dir}' is not a run folder (no {MANIFEST}); pass a folder written by bench train")
+    manifest = folder.read_manifest()
+    if manifest.get("status") not in COUNTED_STATUSES or not folder.model.is_file():
         raise UserError(f"run '{run_dir}' is not finished (status {manifest.get('status')}, "
-                        f"model.zip {'present' if (run_dir / 'model.zip').is_file() else 'missing'}); "
+                        f"{MODEL} {'present' if folder.model.is_file() else 'missing'}); "
                         f"finish it with bench train --resume first")
     hp = manifest.get("hyperparams") or {}
-    if hp.get("normalize") and not (run_dir / "vecnormalize.pkl").is_file():
-        raise UserError(f"run '{run_dir}' normalised observations but has no vecnormalize.pkl; it cannot be played")
+    if hp.get("normalize") and not folder.vecnormalize.is_file():
+        raise UserError(f"run '{run_dir}' normalised observations but has no {VECNORMALIZE}; it cannot be played")
     if exp_id < 1:
         raise UserError(f"--exp-id must be >= 1 (rl-zoo3's <env>_<id> folders), got {exp_id}")
     algo, env = zoo_algo(manifest["algo"]), manifest["env"]
@@ -187,13 +189,13 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
         shutil.rmtree(stage, ignore_errors=True)
         try:
             (stage / env).mkdir(parents=True)
-            shutil.copyfile(run_dir / "model.zip", stage / f"{env}.zip")
+            shutil.copyfile(folder.model, stage / f"{env}.zip")
             if hp.get("normalize"):
-                shutil.copyfile(run_dir / "vecnormalize.pkl", stage / env / "vecnormalize.pkl")
+                shutil.copyfile(folder.vecnormalize, stage / env / VECNORMALIZE)
             atomic_write_text(stage / env / "config.yml", yaml.safe_dump(config, sort_keys=True))
             atomic_write_text(stage / env / "args.yml", yaml.safe_dump(args, sort_keys=True))
             atomic_write_text(stage / "README.md", card)
-            for name in ("manifest.json", "eval.csv"):
+            for name in (MANIFEST, EVAL_CSV):
                 if (run_dir / name).is_file():
                     shutil.copyfile(run_dir / name, stage / name)
             if target.exists():

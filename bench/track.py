@@ -9,7 +9,7 @@ global active run, so several runs in one process stay apart):
 * metrics: every periodic evaluation at its step, as ``eval/mean_return``, ``eval/mean_length``
   and, where the env reports success, ``eval/success_rate`` (the TensorBoard names,
   :data:`bench.callbacks.EVAL_SCALARS`), from the rows eval.csv gets;
-* the final manifest.json as an artifact; the run ends FINISHED, FAILED or KILLED with the
+* the run's final manifest as an artifact; the run ends FINISHED, FAILED or KILLED with the
   session.  The manifest records the MLflow run under ``tracking``.
 
 The default store is local and offline: ``<output_root>/mlruns/`` with an SQLite database
@@ -36,6 +36,7 @@ from typing import Any
 from typing import Callable
 
 from bench.errors import BenchWarning, UserError
+from bench.runfolder import RunFolder
 
 OnEval = Callable[[int, Any], Any]  # bench.callbacks.OnEval, without importing SB3 here
 
@@ -175,7 +176,7 @@ class MlflowTracker:
 
         if self.client is None:
             self.start()
-        path = self.run_dir / "eval.csv"
+        path = RunFolder(self.run_dir).eval_csv
         df = pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=["timesteps"])
         metrics, now = [], _now_ms()
         for step, rows in df.groupby("timesteps"):

@@ -25,9 +25,6 @@ ALLOWED = {
     "bench/cto/report.py": "a CTO folder's own manifest",
     "bench/cto/run.py": "a CTO folder's own manifest",
     "bench/commands/cto.py": "a CTO folder's own manifest",
-    "bench/ctorl/tracking.py": "a run-folder reader in the CTO-RL engineer's part (issue 29): to use RunFolder next",
-    "bench/export.py": "a run-folder reader in the zoo/export engineer's part (issue 30): to use RunFolder next",
-    "bench/track.py": "its docstring names the artifact it logs (the zoo/export engineer's part)",
 }
 
 

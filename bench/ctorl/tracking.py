@@ -34,21 +34,22 @@ TERM_NAMES = ("r_pose", "r_vel", "r_ee", "r_root_pose", "r_root_vel")
 def load(run_dir: Path, checkpoint: bool):
     """A :class:`bench.evaluate.LoadedRun` of the final model, or of the last checkpoint."""
     from bench.evaluate import LoadedRun, load_run
-    from bench.io import read_json
     from bench.registry import get_algo
+    from bench.runfolder import CHECKPOINTS, MODEL, VECNORMALIZE, RunFolder
 
     if not checkpoint:
         try:
             return load_run(run_dir)
         except ValueError as exc:
             raise UserError(f"run '{run_dir}' cannot be evaluated: {exc}; pass --checkpoint for a run in progress")
-    ck = run_dir / "checkpoints"
-    if not (ck / "model.zip").is_file():
-        raise UserError(f"run '{run_dir}' has no checkpoints/model.zip yet; wait for its first checkpoint")
-    manifest = read_json(run_dir / "manifest.json")
-    run = LoadedRun(run_dir, manifest, get_algo(manifest["algo"]).load_class().load(str(ck / "model.zip"), device="cpu"))
+    folder = RunFolder(run_dir)
+    if not folder.has_checkpoint():
+        raise UserError(f"run '{run_dir}' has no {CHECKPOINTS}/{MODEL} yet; wait for its first checkpoint")
+    manifest = folder.read_manifest()
+    run = LoadedRun(run_dir, manifest, get_algo(manifest["algo"]).load_class().load(str(folder.checkpoint_model),
+                                                                                   device="cpu"))
     if (manifest.get("hyperparams") or {}).get("normalize"):
-        with open(ck / "vecnormalize.pkl", "rb") as fh:
+        with open(folder.checkpoints / VECNORMALIZE, "rb") as fh:
             run.vecnormalize = pickle.load(fh)
     return run
 
@@ -114,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     import pandas as pd
 
     from bench.io import atomic_write_csv, atomic_write_json, ensure_writable_dir
+    from bench.runfolder import MANIFEST, RunFolder
 
     ap = argparse.ArgumentParser(prog="python -m bench.ctorl.tracking", description=__doc__.split("\n\n")[0])
     ap.add_argument("--run", type=Path, required=True, help="a cto-rl run folder (<out>/<env>/cto-rl/seed<k>)")
@@ -128,13 +130,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.episodes < 1:
             raise UserError(f"--episodes must be >= 1, got {a.episodes}")
-        if not (a.run / "manifest.json").is_file():
-            raise UserError(f"'{a.run}' is not a run folder (no manifest.json); pass <out>/<env>/cto-rl/seed<k>")
+        folder = RunFolder(a.run)
+        if not folder.has_manifest():
+            raise UserError(f"'{a.run}' is not a run folder (no {MANIFEST}); pass <out>/<env>/cto-rl/seed<k>")
         if a.open_loop:  # no policy: only the manifest's wrapper settings are used
             from bench.evaluate import LoadedRun
-            from bench.io import read_json
 
-            run = LoadedRun(a.run, read_json(a.run / "manifest.json"), None)
+            run = LoadedRun(a.run, folder.read_manifest(), None)
         else:
             run = load(a.run, a.checkpoint)
         if run.manifest.get("algo") != "cto-rl":
