@@ -30,6 +30,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     "the current folder. Rerun the same command to resume.")
     p.add_argument("--grid", default=None, metavar="NAME|FILE",
                    help="a shipped grid (main, smoke, seed000, seed001, seed002) or a grid YAML file")
+    p.add_argument("--variant", default=None, metavar="NAME",
+                   help="one variant of a grid file with variants (an ablation; each into its own --out)")
     p.add_argument("--envs", default=None, help="comma-separated env ids (a one-off grid, or override --grid's)")
     p.add_argument("--algos", default=None, help="comma-separated algorithms (override the grid's)")
     p.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 (override the grid's)")
@@ -66,10 +68,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def resolve_grid(args):
     """The grid the arguments name: --grid (default main) with the one-off flags applied."""
     from bench.config import parse_set
+    from bench.errors import UserError
     from bench.grid.pool import parse_seeds
     from bench.grid.spec import load_grid
 
     grid = load_grid(args.grid or "main")
+    variant = getattr(args, "variant", None)  # callers of resolve_grid may build args without it
+    if variant is not None:
+        grid = grid.variant(variant)
+    elif grid.variants:
+        raise UserError(f"grid {grid.name} is a set of variants ({', '.join(grid.variants)}); pass --variant NAME, "
+                        f"each variant into its own --out")
     changes = {}
     if args.envs is not None:
         changes["envs"] = _names_once(args.envs, "--envs", "get_env", "id")

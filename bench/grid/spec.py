@@ -22,6 +22,13 @@ Keys (all but ``envs``, ``algos``, ``timesteps`` optional)::
     eval: {freq: 10000, episodes: 5}   # periodic evaluation (default per env)
     test_episodes: 10          # test episodes per final model
     smoke_budget: false        # true: tables say this is a smoke budget, not a benchmark result
+    variants:                  # named variants, each run on its own with --variant NAME (own --out)
+      rsi: {overrides: {rsi: true}}       # a variant's keys replace the grid's (any key above)
+      ppo: {algos: [ppo]}
+
+A grid with ``variants`` is an ablation: every variant is the same algorithm with other settings,
+and ``bench grid`` compares algorithms, so each variant is a grid of its own (``Grid.variant``,
+named ``<grid>/<variant>``) in its own folder; the grid itself runs only through a variant.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
 KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides",
-        "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget"}
+        "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget", "variants"}
 EVAL_KEYS = {"freq", "episodes"}
 
 
@@ -62,6 +69,17 @@ class Grid:
     description: str = ""
     source: str = ""
     backend: str = "sb3"
+    variants: dict[str, dict[str, Any]] = field(default_factory=dict)  # name -> the variant's grid data
+
+    def variant(self, name: str) -> "Grid":
+        """The grid of variant ``name``: the file's keys with the variant's replacing them."""
+        if name not in self.variants:
+            have = f"use one of {', '.join(self.variants)}" if self.variants else "it has none"
+            raise UserError(f"grid '{self.source or self.name}' has no variant '{name}'; {have}")
+        try:
+            return from_dict(self.variants[name], name=f"{self.name}/{name}", source=self.source)
+        except UserError as exc:
+            raise UserError(f"variant '{name}': {exc}") from None
 
     def budget(self, env: str, algo: str) -> int:
         return int(self.budgets.get(f"{env}/{algo}", self.budgets.get(env, self.timesteps)))
@@ -146,6 +164,7 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
     for key in ("envs", "algos", "timesteps"):
         if key not in data:
             raise UserError(f"{where} has no '{key}'; add it (see bench/grids/main.yaml)")
+    variants = _variants(data, where)
     ev = data.get("eval") or {}
     if not isinstance(ev, dict) or set(ev) - EVAL_KEYS:
         raise UserError(f"'eval' in {where} must be a mapping with keys freq, episodes; fix the file")
@@ -159,8 +178,22 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
                 eval_freq=ev.get("freq"), eval_episodes=ev.get("episodes"),
                 test_episodes=data.get("test_episodes", 10), smoke_budget=bool(data.get("smoke_budget", False)),
                 description=str(data.get("description") or ""), source=source,
-                backend=str(data.get("backend") or "sb3"))
+                backend=str(data.get("backend") or "sb3"), variants=variants)
+    for v in variants:  # each variant checked when the file loads: a bad one is one line before anything runs
+        grid.variant(v)
     return validate(grid)
+
+
+def _variants(data: dict, where: str) -> dict[str, dict[str, Any]]:
+    """``variants``: name -> the grid's data with the variant's keys replacing the grid's."""
+    raw = data.get("variants") or {}
+    if not isinstance(raw, dict) or not all(isinstance(v, dict) for v in raw.values()):
+        raise UserError(f"'variants' in {where} must map each variant's name to a mapping of grid keys; fix the file")
+    base = {k: v for k, v in data.items() if k != "variants"}
+    for name, keys in raw.items():
+        if "variants" in keys:
+            raise UserError(f"variant '{name}' in {where} has its own 'variants'; variants do not nest")
+    return {str(name): {**base, **keys} for name, keys in raw.items()}
 
 
 def validate(grid: Grid) -> Grid:

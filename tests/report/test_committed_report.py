@@ -2,8 +2,8 @@
 committed reports/cto-rl/seeds012/report predated the per-environment section and the small-n text).
 
 The cheapest committed report is checked: reports/cto-rl/seeds012/report, from the runs and the
-episodes table its script names (scripts/cto-rl/analyze_seeds012.sh; about 20 s on 2 cores). Text
-is compared section by section (report.md and every Markdown table), not figure bytes; only the
+episodes table that the analysis commands in bench/grids/cto-rl-campaign.yaml's header name (about
+20 s on 2 cores). Text is compared section by section (report.md and every Markdown table), not figure bytes; only the
 "generated <time>" line differs. Regenerate a committed report with that command when the report
 changes."""
 
