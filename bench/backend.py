@@ -28,9 +28,9 @@ from typing import Any
 
 from bench.errors import UserError
 from bench.registry import ALGOS, AlgoEntry
+from bench.runfolder import DEFAULT_BACKEND, manifest_backend  # noqa: F401 - public here too (the manifest's field)
 
 BACKENDS = ("sb3", "sbx")
-DEFAULT_BACKEND = "sb3"
 # the packages a backend's manifest records beside provenance.PACKAGES (SB3's are there already)
 BACKEND_PACKAGES = {"sb3": (), "sbx": ("sbx-rl", "jax", "jaxlib", "flax", "optax")}
 ONE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
@@ -39,7 +39,7 @@ _FLAX_ACTIVATIONS = {"tanh": "tanh", "relu": "relu", "elu": "elu", "leaky_relu":
 # suite keys that become policy_kwargs of the same name (bench.config.model_kwargs)
 _POLICY_KEYS = ("net_arch", "activation_fn", "log_std_init", "ortho_init")
 
-__all__ = ["BACKENDS", "DEFAULT_BACKEND", "check_backend", "check_hyperparams", "check_resume_backend", "class_path",
+__all__ = ["BACKENDS", "DEFAULT_BACKEND", "check_backend", "check_hyperparams", "class_path",
            "manifest_backend", "manifest_class", "model_class", "model_kwargs", "versions"]
 
 
@@ -87,11 +87,6 @@ def model_class(algo: AlgoEntry, backend: str):
     return getattr(importlib.import_module(module), attr)
 
 
-def manifest_backend(manifest: dict[str, Any]) -> str:
-    """The backend a run folder's manifest records (``sb3`` for manifests written before it)."""
-    return str(manifest.get("backend") or DEFAULT_BACKEND)
-
-
 def manifest_class(manifest: dict[str, Any]):
     """The class a run's model loads with: its algorithm's under its recorded backend.  Raises
     ValueError (a reason to skip the run, as the readers treat a bad manifest) when that backend
@@ -104,13 +99,6 @@ def manifest_class(manifest: dict[str, Any]):
     except UserError as exc:
         raise ValueError(f"the run was trained with backend '{manifest.get('backend')}': {exc}") from None
     return model_class(algo, backend)
-
-
-def check_resume_backend(old: dict[str, Any], backend: str, run_dir) -> None:
-    """Raise :class:`UserError` when a run folder trained with another backend is resumed with this one."""
-    if manifest_backend(old) != backend:
-        raise UserError(f"cannot resume '{run_dir}': it was trained with --backend {manifest_backend(old)}, "
-                        f"not {backend}; pass --backend {manifest_backend(old)} to continue it")
 
 
 def versions(backend: str) -> dict[str, str]:

@@ -13,9 +13,12 @@ only (``tests/test_runfolder.py`` checks that no other module under bench/ names
   underlying error, so each stage words its own message as before;
 * the status: :meth:`RunFolder.state` (done / running / interrupted / failed / left, what a grid
   does with the folder);
-* the exists / resume / force decision: :meth:`RunFolder.exists`, :meth:`RunFolder.exists_error`,
-  :meth:`RunFolder.check_new`, and :func:`changed_hyperparams` (what resuming or reusing a folder
-  with other hyperparameters is refused for);
+* the exists / resume / force decision: :meth:`RunFolder.decide` (new, restart, done or resume, or
+  the one-line refusal), the one rule of ``bench train``, ``bench grid``'s cells and ``bench tune``'s
+  final runs, which differ only in what they do with a run the rule will not continue (its
+  ``restart`` policy, :data:`RESTART`); :meth:`RunFolder.exists_error`, :meth:`RunFolder.check_new`
+  and :func:`changed_hyperparams` (what resuming or reusing a folder with other hyperparameters is
+  refused for);
 * finding runs: :func:`find_runs` (``bench evaluate``'s rule: folders holding a manifest) and
   :func:`candidate_runs` (``bench report``'s: manifest, ``eval.csv`` or a ``seed<k>`` name, so a
   broken run is listed rather than missed).
@@ -32,8 +35,9 @@ from typing import Any
 from bench.errors import UserError
 from bench.io import read_json
 
-__all__ = ["MANIFEST", "EVAL_CSV", "MODEL", "VECNORMALIZE", "CHECKPOINTS", "TEST_EPISODES", "ManifestError",
-           "RunFolder", "RunState", "candidate_runs", "changed_hyperparams", "find_runs", "jsonish"]
+__all__ = ["MANIFEST", "EVAL_CSV", "MODEL", "VECNORMALIZE", "CHECKPOINTS", "TEST_EPISODES", "DEFAULT_BACKEND",
+           "RESTART", "Decision", "ManifestError", "Refusal", "RunFolder", "RunState", "Wanted", "candidate_runs",
+           "changed_hyperparams", "find_runs", "jsonish", "manifest_backend"]
 
 MANIFEST = "manifest.json"
 EVAL_CSV = "eval.csv"
@@ -42,6 +46,18 @@ VECNORMALIZE = "vecnormalize.pkl"
 CHECKPOINTS = "checkpoints"
 TEST_EPISODES = "test_episodes.csv"
 SEED_DIR = re.compile(r"^seed(\d+)$")
+DEFAULT_BACKEND = "sb3"  # what a manifest without "backend" was trained with (bench.backend)
+
+#: What :meth:`RunFolder.decide` does with a run it will not continue (a refusal), per caller:
+#: ``never``: ``bench train --resume``, the user asked to continue this run, so every refusal is an
+#: error saying what ``--force`` would do; ``unfinished``: ``bench grid``, which always resumes: a run
+#: that never finished and cannot be continued (no readable manifest, no recorded hyperparameters,
+#: no checkpoint yet) starts again from step 0, since nothing finished is lost, and any other refusal
+#: (other hyperparameters or backend, more steps than the budget, a complete run below the budget
+#: with no checkpoint to extend) is an error, never a silent mix or a deleted result; ``any``:
+#: ``bench tune --final-test``, whose final folders are the study's own derived runs (no --force):
+#: one the rule will not continue or reuse is stale and is retrained from step 0.
+RESTART = ("never", "unfinished", "any")
 
 
 class ManifestError(ValueError):
@@ -51,6 +67,43 @@ class ManifestError(ValueError):
     def __init__(self, message: str, cause: Exception | None = None):
         super().__init__(message)
         self.cause = cause
+
+
+class Refusal(UserError):
+    """A run :meth:`RunFolder.decide` will not continue; ``unfinished``: the run never finished and
+    cannot be continued (what ``restart="unfinished"`` starts again)."""
+
+    def __init__(self, message: str, unfinished: bool = False):
+        super().__init__(message)
+        self.unfinished = unfinished
+
+
+@dataclass(frozen=True)
+class Wanted:
+    """The run a caller wants in a folder: what :meth:`RunFolder.decide` compares the manifest with."""
+
+    env: str
+    algo: str
+    seed: int
+    timesteps: int                 # the budget asked for
+    target: int                    # the step count it ends on (whole rollouts: bench.train.rounded_budget)
+    hyperparams: dict[str, Any]    # fully resolved
+    backend: str = DEFAULT_BACKEND
+
+
+@dataclass(frozen=True)
+class Decision:
+    """:meth:`RunFolder.decide`'s answer: ``new`` (nothing there), ``restart`` (remove it, train
+    from step 0), ``done`` (complete at the budget: nothing to train) or ``resume`` (from its
+    checkpoint, or extend); ``manifest``: the old one, for done and resume."""
+
+    action: str
+    manifest: dict[str, Any] | None = None
+
+
+def manifest_backend(manifest: dict[str, Any]) -> str:
+    """The backend a run folder's manifest records (``sb3`` for manifests written before it)."""
+    return str(manifest.get("backend") or DEFAULT_BACKEND)
 
 
 @dataclass
@@ -179,6 +232,65 @@ class RunFolder:
         """Raise :meth:`exists_error` when a run is here and neither ``resume`` nor ``force`` says what to do."""
         if self.exists() and not (resume or force):
             raise self.exists_error()
+
+    def decide(self, want: Wanted, *, resume: bool = False, force: bool = False, restart: str = "never") -> Decision:
+        """The exists / resume / force decision for training ``want`` here; one rule for every caller.
+
+        Nothing here: ``new``; ``force``: ``restart``; neither ``resume`` nor ``force``:
+        :meth:`exists_error`.  With ``resume`` the old run is continued only when its manifest says
+        the same env, algo, seed, backend and hyperparameters: ``done`` when it is complete at the
+        budget (``timesteps`` to ``target`` steps), else ``resume`` from its checkpoint (a complete run
+        below the budget is extended); a run with more steps than ``target`` or with no checkpoint is
+        refused.  A refusal is a :class:`Refusal` unless ``restart`` (:data:`RESTART`, the
+        callers' one difference, on purpose) makes it a ``restart``.  Writes nothing."""
+        if restart not in RESTART:
+            raise ValueError(f"restart must be one of {RESTART}, got {restart!r}")
+        if not self.exists():
+            return Decision("new")
+        if force:
+            return Decision("restart")
+        if not resume:
+            raise self.exists_error()
+        try:
+            return self._continue(want)
+        except Refusal as refusal:
+            if restart == "any" or (restart == "unfinished" and refusal.unfinished):
+                return Decision("restart")
+            raise
+
+    def _continue(self, want: Wanted) -> Decision:
+        """``done`` or ``resume`` for ``want``, or the :class:`Refusal` that says why not."""
+        if not self.has_manifest():
+            raise Refusal(f"cannot resume: '{self.path}' has no {MANIFEST}; use --force to start it again", True)
+        try:
+            old = self.read_manifest()
+        except ManifestError as exc:
+            raise Refusal(f"cannot resume: {self.manifest_path} is unreadable ({exc.cause or 'not a JSON object'}); "
+                          f"use --force", True) from None
+        where = f"cannot resume '{self.path}'"
+        for key in ("env", "algo", "seed"):
+            if old.get(key) != getattr(want, key):
+                raise Refusal(f"{where}: it was run with {key}={old.get(key)!r}, not {getattr(want, key)!r}")
+        if manifest_backend(old) != want.backend:
+            raise Refusal(f"{where}: it was trained with --backend {manifest_backend(old)}, not {want.backend}; "
+                          f"pass --backend {manifest_backend(old)} to continue it")
+        old_hp = old.get("hyperparams")
+        changed = changed_hyperparams(old_hp or {}, want.hyperparams)
+        if changed:
+            k = changed[0]
+            raise Refusal(f"{where}: hyperparameter '{k}' was {(old_hp or {}).get(k)!r}, now {want.hyperparams.get(k)!r}; "
+                          f"resume with the same settings or use --force", not isinstance(old_hp, dict))
+        done = int(old.get("steps_done") or 0)
+        if old.get("status") == "complete" and want.timesteps <= done <= want.target:
+            return Decision("done", old)
+        if done > want.target:
+            raise Refusal(f"{where} to {want.timesteps} steps: it already has {done}; pass --timesteps >= {done}")
+        if not self.has_checkpoint():
+            raise Refusal(f"{where}: it stopped ({old.get('status')}) at {done} steps before its first checkpoint "
+                          f"(taken every {old.get('checkpoint_freq')} steps and every "
+                          f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0",
+                          old.get("status") != "complete")
+        return Decision("resume", old)
 
 
 def jsonish(v: Any) -> Any:

@@ -44,8 +44,8 @@ from bench.provenance import command_line, git_commit, host_info, now_iso, packa
 from bench.registry import AlgoEntry, EnvEntry
 from bench.replay import REPLAY_BUFFER, load_replay_buffer, save_replay_buffer
 from bench.runfolder import MODEL, VECNORMALIZE, RunFolder
-from bench.train_checks import (_check_resumable, _first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
-                                _remove_created, _remove_empty_parents, rounded_budget)
+from bench.train_checks import (_first_missing, _jsonish, _prepare_run_dir,  # noqa: F401
+                                _remove_created, _remove_empty_parents, rounded_budget, wanted)
 from bench.track import start_tracker
 from bench.vecenv import make_eval_env, make_train_env, trim_monitors, wrap_normalize
 

@@ -1,6 +1,7 @@
 """What :func:`bench.train.train` checks about its run folder before it builds anything, and the
 folders a failed build made, removed again: whether an old run can be resumed to this spec
-(``--resume`` / ``--force``), the step count a budget ends on, and the clean-up.  The spec's own
+(``--resume`` / ``--force``: :meth:`bench.runfolder.RunFolder.decide`), the step count a budget ends on,
+and the clean-up.  The spec's own
 checks are :mod:`bench.preflight`.  Split from bench/train.py; every name is importable from
 :mod:`bench.train` too.
 """
@@ -12,11 +13,9 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from bench.backend import check_resume_backend
 from bench.config import RunSpec
-from bench.errors import UserError
 from bench.registry import AlgoEntry
-from bench.runfolder import MANIFEST, ManifestError, RunFolder, changed_hyperparams, jsonish as _jsonish  # noqa: F401
+from bench.runfolder import RunFolder, Wanted, jsonish as _jsonish  # noqa: F401 - _jsonish: bench.train's
 
 
 def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
@@ -26,55 +25,23 @@ def rounded_budget(algo: AlgoEntry, hp: dict[str, Any], timesteps: int) -> int:
     return math.ceil(timesteps / chunk) * chunk
 
 
+def wanted(spec: RunSpec, algo: AlgoEntry, hp: dict[str, Any]) -> Wanted:
+    """What ``spec`` trains, as :meth:`bench.runfolder.RunFolder.decide` compares it with a manifest."""
+    return Wanted(env=spec.env, algo=spec.algo, seed=spec.seed, timesteps=spec.timesteps,
+                  target=rounded_budget(algo, hp, spec.timesteps), hyperparams=hp, backend=spec.backend)
+
+
 def _prepare_run_dir(run_dir: Path, spec: RunSpec, algo: AlgoEntry,
                      hp: dict[str, Any]) -> tuple[dict[str, Any] | None, bool]:
-    """Check the run folder against --resume/--force.
+    """Check the run folder against --resume/--force (:meth:`bench.runfolder.RunFolder.decide`,
+    every refusal an error).
 
     Returns ``(old manifest or None, done)``; ``done`` means the run is already
     complete at the requested budget and there is nothing to do.  Writes nothing
     (``--force`` removes the old folder later, once the new run has been built).
     """
-    folder = RunFolder(run_dir)
-    if not folder.exists() or spec.force:
-        return None, False
-    folder.check_new(spec.resume, spec.force)
-    if not folder.has_manifest():
-        raise UserError(f"cannot resume: '{run_dir}' has no {MANIFEST}; use --force to start it again")
-    try:
-        old = folder.read_manifest()
-    except ManifestError as exc:
-        raise UserError(f"cannot resume: {folder.manifest_path} is unreadable "
-                        f"({exc.cause or 'not a JSON object'}); use --force") from None
-    return old, _check_resumable(old, spec, algo, hp, run_dir)
-
-
-def _check_resumable(old: dict[str, Any], spec: RunSpec, algo: AlgoEntry, hp: dict[str, Any],
-                     run_dir: Path) -> bool:
-    """Raise UserError unless ``old`` can be resumed to ``spec``; True when already done."""
-    for key in ("env", "algo", "seed"):
-        if old.get(key) != getattr(spec, key):
-            raise UserError(f"cannot resume '{run_dir}': it was run with {key}={old.get(key)!r}, "
-                            f"not {getattr(spec, key)!r}")
-    check_resume_backend(old, spec.backend, run_dir)
-    old_hp = old.get("hyperparams") or {}
-    changed = changed_hyperparams(old_hp, hp)
-    if changed:
-        k = changed[0]
-        raise UserError(f"cannot resume '{run_dir}': hyperparameter '{k}' was "
-                        f"{old_hp.get(k)!r}, now {hp.get(k)!r}; resume with the same "
-                        f"settings or use --force")
-    target = rounded_budget(algo, hp, spec.timesteps)
-    done = int(old.get("steps_done") or 0)
-    if old.get("status") == "complete" and spec.timesteps <= done <= target:
-        return True
-    if done > target:
-        raise UserError(f"cannot resume '{run_dir}' to {spec.timesteps} steps: it already has "
-                        f"{done}; pass --timesteps >= {done}")
-    if not RunFolder(run_dir).has_checkpoint():
-        raise UserError(f"cannot resume '{run_dir}': it stopped ({old.get('status')}) at {done} steps before "
-                        f"its first checkpoint (taken every {old.get('checkpoint_freq')} steps and every "
-                        f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0")
-    return False
+    decision = RunFolder(run_dir).decide(wanted(spec, algo, hp), resume=spec.resume, force=spec.force)
+    return decision.manifest, decision.action == "done"
 
 
 def _first_missing(path: Path) -> Path | None:

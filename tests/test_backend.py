@@ -142,7 +142,8 @@ def test_a_grid_cell_trained_with_another_backend_is_refused_not_skipped(tmp_pat
     cell = tmp_path / "Pendulum-v1/sac/seed0"
     cell.mkdir(parents=True)
     hp = resolve_hyperparams("sac", "Pendulum-v1", "tuned", None, {})
-    manifest = {"status": "complete", "steps_done": 64, "timesteps": 64, "hyperparams": hp}  # no backend: sb3
+    manifest = {"env": "Pendulum-v1", "algo": "sac", "seed": 0, "status": "complete", "steps_done": 64,
+                "timesteps": 64, "hyperparams": hp}  # no backend: sb3
     (cell / "manifest.json").write_text(json.dumps(manifest, default=str))
     assert [c.action for c in plan(from_dict(data, name="t"), tmp_path)] == ["evaluate"]
     with pytest.raises(UserError, match=r"cell '.*seed0' was trained with --backend sb3, the grid now gives sbx; "

@@ -158,7 +158,7 @@ def test_the_callers_keep_their_wording_for_a_bad_manifest(tmp_path):
     spec = RunSpec(env="Pendulum-v1", algo="ppo", resume=True, out=tmp_path)
     for rd, why in ((trunc, "Expecting value: line 1 column 12 (char 11)"), (lst, "not a JSON object")):
         with pytest.raises(UserError) as exc:
-            _prepare_run_dir(rd, spec, get_algo("ppo"), {})
+            _prepare_run_dir(rd, spec, get_algo("ppo"), {"n_envs": 1})  # resolved hyperparameters always hold n_envs
         assert str(exc.value) == f"cannot resume: {rd / 'manifest.json'} is unreadable ({why}); use --force"
 
 
@@ -183,3 +183,92 @@ def test_candidate_runs_also_lists_broken_seed_folders_and_counts_tuning(tmp_pat
     _tree(tmp_path)
     assert candidate_runs(tmp_path) == ([tmp_path / "E/ppo/seed0", tmp_path / "E/ppo/seed1", tmp_path / "E/ppo/seed2",
                                          tmp_path / "F/sac/seed4"], 1)
+
+
+# ---------------------------------------------------------------- the exists / resume / force rule
+def _want(**changes):
+    from bench.runfolder import Wanted
+
+    return Wanted(**{"env": "E", "algo": "ppo", "seed": 0, "timesteps": 100, "target": 128,
+                     "hyperparams": {"gamma": 0.99}, **changes})
+
+
+def _run(tmp_path, checkpoint=False, **fields):
+    m = {"env": "E", "algo": "ppo", "seed": 0, "status": "complete", "steps_done": 128,
+         "hyperparams": {"gamma": 0.99}, "checkpoint_freq": 64, "checkpoint_minutes": 5, **fields}
+    rd = _manifest(tmp_path, {k: v for k, v in m.items() if v is not None})
+    if checkpoint:
+        (rd / "checkpoints").mkdir()
+        (rd / "checkpoints" / "model.zip").write_text("x")
+    return rd
+
+
+R = "refused"
+# (the folder, what is wanted) -> the action under restart="never" (bench train --resume),
+# "unfinished" (bench grid) and "any" (bench tune's final runs)
+DECIDE = [
+    ("complete at the budget", {}, {}, ("done", "done", "done")),
+    ("interrupted, checkpoint", {"status": "interrupted", "steps_done": 64, "checkpoint": True}, {},
+     ("resume", "resume", "resume")),
+    ("complete below the budget, checkpoint", {"steps_done": 64, "checkpoint": True}, {},
+     ("resume", "resume", "resume")),
+    ("failed, no checkpoint", {"status": "failed", "steps_done": 64}, {}, (R, "restart", "restart")),
+    ("no hyperparameters recorded", {"status": "failed", "hyperparams": None, "checkpoint": True}, {},
+     (R, "restart", "restart")),
+    ("complete below the budget, no checkpoint", {"steps_done": 64}, {}, (R, R, "restart")),
+    ("beyond the budget", {"steps_done": 256}, {}, (R, R, "restart")),
+    ("other hyperparameters", {}, {"hyperparams": {"gamma": 0.9}}, (R, R, "restart")),
+    ("other seed", {}, {"seed": 1}, (R, R, "restart")),
+    ("other backend", {"backend": "sbx"}, {}, (R, R, "restart")),
+]
+
+
+@pytest.mark.parametrize("case, fields, want, actions", DECIDE, ids=[c[0] for c in DECIDE])
+def test_decide_one_rule_three_restart_policies(tmp_path, case, fields, want, actions):
+    from bench.runfolder import RESTART, Refusal
+
+    fields = dict(fields)
+    rd = _run(tmp_path, checkpoint=fields.pop("checkpoint", False), **fields)
+    for policy, expected in zip(RESTART, actions):
+        if expected == R:
+            with pytest.raises(Refusal, match=rf"^cannot resume '{rd}'"):
+                RunFolder(rd).decide(_want(**want), resume=True, restart=policy)
+        else:
+            decision = RunFolder(rd).decide(_want(**want), resume=True, restart=policy)
+            assert decision.action == expected, (case, policy)
+            assert (decision.manifest is not None) == (expected in ("done", "resume"))
+
+
+def test_decide_nothing_there_force_and_neither_flag(tmp_path):
+    assert RunFolder(tmp_path / "absent").decide(_want()).action == "new"
+    rd = _run(tmp_path, steps_done=256)
+    assert RunFolder(rd).decide(_want(), force=True).action == "restart"
+    with pytest.raises(UserError, match=r"already exists \(status complete, 256/None steps\); pass --resume"):
+        RunFolder(rd).decide(_want(), restart="any")  # neither flag: the exists error, whatever the policy
+
+
+def test_decide_refusals_word_what_train_always_said(tmp_path):
+    from bench.runfolder import Refusal
+
+    def why(rd, **want):
+        with pytest.raises(Refusal) as exc:
+            RunFolder(rd).decide(_want(**want), resume=True)
+        return str(exc.value).removeprefix(f"cannot resume '{rd}'")
+
+    rd = _run(tmp_path, steps_done=64, status="failed")
+    assert why(rd, seed=1) == ": it was run with seed=0, not 1"
+    assert why(rd, backend="sbx") == ": it was trained with --backend sb3, not sbx; pass --backend sb3 to continue it"
+    assert why(rd, hyperparams={"gamma": 0.9}) == (": hyperparameter 'gamma' was 0.99, now 0.9; resume with the "
+                                                   "same settings or use --force")
+    assert why(rd) == (": it stopped (failed) at 64 steps before its first checkpoint (taken every 64 steps and "
+                       "every 5 min); --force starts it again from step 0")
+    assert why(rd, target=32, timesteps=30) == " to 30 steps: it already has 64; pass --timesteps >= 64"
+    (tmp_path / "bare").mkdir()
+    (tmp_path / "bare" / "eval.csv").write_text("")
+    with pytest.raises(Refusal) as exc:
+        RunFolder(tmp_path / "bare").decide(_want(), resume=True)
+    assert str(exc.value) == f"cannot resume: '{tmp_path / 'bare'}' has no manifest.json; use --force to start it again"
+    assert exc.value.unfinished and RunFolder(tmp_path / "bare").decide(_want(), resume=True,
+                                                                        restart="unfinished").action == "restart"
+    with pytest.raises(ValueError, match="restart must be one of"):
+        RunFolder(rd).decide(_want(), resume=True, restart="sometimes")

@@ -22,7 +22,7 @@ from bench.grid.state import (GRID_MANIFEST, TEST_EPISODES, CellState, cell_stat
                               this_driver, write_grid_manifest)
 from bench.lock import FOLDER_LOCK, exclusive
 from bench.paths import shown_path
-from bench.runfolder import changed_hyperparams, jsonish
+from bench.runfolder import RunFolder, changed_hyperparams, jsonish, manifest_backend
 
 
 @dataclass
@@ -43,9 +43,11 @@ class Cell:
 
 
 def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status_only: bool = False) -> list[Cell]:
-    """What each cell needs; raises UserError for a cell trained with other hyperparameters, and
-    (unless ``status_only``: ``bench grid --status`` reports it) for a cell a live grid is training."""
-    from bench.backend import manifest_backend
+    """What each cell needs, by the run folder's rule (:meth:`bench.runfolder.RunFolder.decide` with
+    ``restart="unfinished"``: the grid always resumes, and starts again only a run that never
+    finished and cannot be continued); raises UserError for a cell trained with other
+    hyperparameters, for one the rule refuses, and (unless ``status_only``: ``bench grid --status``
+    reports it) for a cell a live grid is training."""
     from bench.config import resolve_hyperparams
     from bench.registry import get_algo
     from bench.train import rounded_budget, run_dir_for
@@ -66,28 +68,34 @@ def plan(grid: Grid, out: Path, force: bool = False, alive: bool = False, status
             if manifest_backend(state.manifest) != spec.backend:  # bench.backend: another class's model
                 raise UserError(f"cell '{rd}' was trained with --backend {manifest_backend(state.manifest)}, the grid "
                                 f"now gives {spec.backend}; use another --out, or --force to retrain the grid")
-        if force:
-            action = "train"
-            spec = replace(spec, force=True)
-        elif state.status == "done":
-            action = "skip" if evaluated_episodes(rd) >= grid.test_episodes else "evaluate"
-        elif state.status == "left":
-            action = "train"
-        elif state.status == "running" and status_only:
+        if state.status == "running" and not force:
+            if not status_only:
+                raise UserError(f"cell '{rd}' is being trained by a running grid (see `bench grid --status`); "
+                                f"wait for it or stop that command first")
             action = "running"
-        elif state.status == "running":
-            raise UserError(f"cell '{rd}' is being trained by a running grid (see `bench grid --status`); "
-                            f"wait for it or stop that command first")
+        elif status_only:  # --status / --tables report the folders' state and train nothing: no decision
+            action = {"done": "skip", "left": "train"}.get(state.status, state.status)
         else:
-            action, spec = resume_or_restart(spec, state)
+            action, spec = decide(spec, hp, force=force)
+            if action == "skip" and evaluated_episodes(rd) < grid.test_episodes:
+                action = "evaluate"
         cells.append(Cell(spec, budget, state, action))
     return cells
 
 
-def resume_or_restart(spec, state: CellState) -> tuple[str, Any]:
-    if state.checkpoint and state.manifest and state.manifest.get("hyperparams") is not None:
-        return "resume", replace(spec, resume=True, force=False)
-    return "restart", replace(spec, resume=False, force=True)
+def decide(spec, hp: dict[str, Any], force: bool = False) -> tuple[str, Any]:
+    """A cell's action (train | restart | skip | resume) and its RunSpec, by the run folder's rule
+    (:meth:`bench.runfolder.RunFolder.decide`, ``restart="unfinished"``); a refusal is the UserError."""
+    from bench.registry import get_algo
+    from bench.train import run_dir_for, wanted
+
+    want = wanted(spec, get_algo(spec.algo), hp)
+    decision = RunFolder(run_dir_for(spec)).decide(want, resume=True, force=force, restart="unfinished")
+    if decision.action == "new":
+        return "train", replace(spec, resume=False, force=False)
+    if decision.action == "restart":
+        return ("train" if force else "restart"), replace(spec, resume=False, force=True)
+    return ("skip" if decision.action == "done" else "resume"), replace(spec, resume=True, force=False)
 
 
 # -------------------------------------------------------------------------- status
@@ -262,14 +270,31 @@ def handle_result(cell: Cell, ok: bool, payload: Any, retries: int, progress, fa
         mark_failed(rd, cell.spec, error)
     record_attempt(gm, cell.key, cell.action, "failed", error)
     retryable = not error.startswith("error: ")
-    if retryable and cell.attempt <= retries:
+    again = _retry(cell) if retryable and cell.attempt <= retries else None
+    if again is not None:
         progress.line(f"{cell.label}: FAILED ({error}); retry {cell.attempt}/{retries}")
-        state = cell_state(rd, cell.budget)
-        action, spec = ("evaluate", cell.spec) if cell.action == "evaluate" else resume_or_restart(cell.spec, state)
-        return Cell(spec, cell.budget, state, action, cell.attempt + 1)
+        return again
     failures[cell.key] = error
     progress.finish(f"{cell.label}: FAILED ({error})", failed=True)
     return None
+
+
+def _retry(cell: Cell) -> Cell | None:
+    """The next attempt of a failed cell, by the run folder's rule on what the attempt left (None
+    when the rule now refuses the folder: the cell fails with the first error)."""
+    from bench.config import resolve_hyperparams
+    from bench.train import run_dir_for
+
+    state = cell_state(run_dir_for(cell.spec), cell.budget)
+    if cell.action == "evaluate":
+        return Cell(cell.spec, cell.budget, state, "evaluate", cell.attempt + 1)
+    hp = resolve_hyperparams(cell.spec.algo, cell.spec.env, cell.spec.preset, None, cell.spec.overrides)
+    try:
+        action, spec = decide(cell.spec, hp)
+    except UserError:
+        return None
+    action = "evaluate" if action == "skip" else action  # trained to its budget: its test episodes failed
+    return Cell(spec, cell.budget, state, action, cell.attempt + 1)
 
 
 def interim_tables(grid: Grid, out: Path, report: Path, say=print) -> int:

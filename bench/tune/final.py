@@ -11,6 +11,7 @@ per-env tables can be rebuilt from the storage alone.
 from __future__ import annotations
 
 import hashlib
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -47,19 +48,23 @@ def final_key(study, best_file: Path, timesteps: int) -> dict[str, Any]:
             "hyperparams_sha256": digest, "timesteps": int(timesteps)}
 
 
-def _reusable(run_dir: Path, key: dict[str, Any]) -> bool:
-    """True when ``run_dir`` was trained for this ``key`` and can be resumed: complete, or
-    interrupted with a checkpoint to continue from.  Anything else is retrained from step 0."""
+def _reusable(spec: RunSpec, run_dir: Path, key: dict[str, Any]) -> bool:
+    """True when ``run_dir`` was trained for this ``key`` and the run folder's rule continues it for
+    ``spec`` (:meth:`bench.runfolder.RunFolder.decide`, ``restart="any"``): complete at the budget,
+    or resumable from its checkpoint, with the same hyperparameters.  Anything else is retrained
+    from step 0: a final folder is the study's own derived run, and ``bench tune`` has no --force."""
+    from bench.preflight import check_spec
     from bench.runfolder import ManifestError, RunFolder
+    from bench.train import wanted
 
     folder = RunFolder(run_dir)
     try:
-        m = folder.read_manifest()
+        if (folder.read_manifest().get("tune") or {}).get("final_key") != key:
+            return False
     except ManifestError:
         return False
-    if (m.get("tune") or {}).get("final_key") != key:
-        return False
-    return m.get("status") == "complete" or folder.has_checkpoint()
+    _, algo, hp = check_spec(spec)
+    return folder.decide(wanted(spec, algo, hp), resume=True, restart="any").action in ("done", "resume")
 
 
 def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int) -> str:
@@ -92,11 +97,11 @@ def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
     jobs = []
     for seed in seeds:
         run_dir = Path(out) / a["env"] / a["algo"] / f"tune-{study.study_name}" / "final" / f"seed{seed}"
-        reuse = _reusable(run_dir, key)
         spec = RunSpec(env=a["env"], algo=a["algo"], seed=seed, timesteps=timesteps,
                        preset=a.get("preset", "tuned"), hyperparams_file=best_file, out=out,
-                       eval_freq=eval_freq, eval_episodes=a.get("eval_episodes"),
-                       resume=reuse, force=not reuse, progress=False, torch_threads=1)
+                       eval_freq=eval_freq, eval_episodes=a.get("eval_episodes"), progress=False, torch_threads=1)
+        reuse = _reusable(spec, run_dir, key)
+        spec = replace(spec, resume=reuse, force=not reuse)
         jobs.append(Job(seed, "bench.tune.final:final_seed", (spec, str(run_dir), extra, episodes)))
     return jobs
 
@@ -109,7 +114,8 @@ def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
 
     Rerunning is cheap and safe: a final run trained for the same study, best trial, best file
     and budget is reused when complete (its ``test_episodes.csv`` too) and resumed from its
-    checkpoint when interrupted; one trained for anything else is retrained from step 0.  A seed
+    checkpoint when interrupted, as the run folder's rule decides (:func:`_reusable`); one trained
+    for anything else is retrained from step 0.  A seed
     that fails (its worker died, it diverged) fails the command after the others have finished.
     """
     import pandas as pd
