@@ -35,6 +35,8 @@ def list_grids() -> None:
         cells = len(g.envs) * len(g.algos) * len(g.seeds)
         print(f"  {name:<10} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<8} {g.description}")
         print(f"  {'':<10} envs {', '.join(g.envs)}; algos {', '.join(g.algos)}; seeds {len(g.seeds)}")
+        if g.variants:  # an ablation: each variant its own grid (bench grid --variant NAME)
+            print(f"  {'':<10} variants (--variant NAME, each into its own --out): {', '.join(g.variants)}")
 
 
 def list_spaces() -> None:

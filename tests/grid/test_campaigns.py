@@ -164,3 +164,14 @@ def test_bench_grid_runs_a_grid_with_variants_only_through_one(tmp_path, capsys)
     assert lines[0] == "grid g/a in runs (not started)" and "Pendulum-v1 ppo seed3" in lines[1]
     assert main(["grid", "--grid", str(path), "--variant", "x", "--status", "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip().endswith("has no variant 'x'; use one of a")
+
+
+def test_bench_list_grids_names_a_grids_variants(capsys):
+    assert main(["list", "--grids"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["cto-rl-ablation"])
+    assert lines[at + 2].split() == ["variants", "(--variant", "NAME,", "each", "into", "its", "own", "--out):",
+                                     "ppo,", "w0.50,", "w0.00,", "w0.25,", "w0.75,", "rsi,", "residual,", "wide,",
+                                     "space.1M"]
+    camp = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["cto-rl-campaign"])
+    assert lines[camp + 2].split()[0] == "cto-rl-v2-campaign"  # a grid without variants: no such line
