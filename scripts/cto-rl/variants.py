@@ -13,7 +13,6 @@ writes variants.csv (tidy: variant, height, successes, episodes, rate, lo, hi) a
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -31,13 +30,15 @@ def wilson(k: int, n: int) -> tuple[float, float]:
 
 
 def variant_of(run_dir: str) -> str:
+    from bench.runfolder import RunFolder
+
     p = Path(run_dir)
     above = p.parents[2].name
     name = f"campaign-{p.parents[0].name}" if above == "campaign" else above
     try:
-        steps = json.loads((p / "manifest.json").read_text())["steps_done"]
+        steps = RunFolder(p).read_manifest()["steps_done"]  # ManifestError (a ValueError): missing or unreadable
         return f"{name}@{steps}"
-    except (OSError, KeyError, ValueError):
+    except (KeyError, ValueError):
         return name
 
 
