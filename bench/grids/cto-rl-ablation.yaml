@@ -1,16 +1,21 @@
 # The CTO-RL ablation (issue 9): jump-up, seed 0, one grid folder per variant (every variant but ppo is
 # the algorithm cto-rl, and `bench grid` compares algorithms). Reproduces the committed
 # results/cto-rl/ablation/<variant>/ (each grid.json records grid seed000 with these cells) and the
-# tables reports/cto-rl/ablation/<variant>/. One variant:
-#   bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out results/cto-rl/ablation/rsi --report-dir reports/cto-rl/ablation/rsi
+# tables reports/cto-rl/ablation/<variant>/.
+# A rerun trains the same runs into a fresh --out (every hyperparameter the committed manifests record
+# is what this file resolves: tests/grid/test_campaigns.py); the committed cto-rl folders predate the
+# imitation keys added since, so `bench grid` refuses to continue them in place (other hyperparameters).
+# One variant:
+#   bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out runs/cto-rl/ablation/rsi --report-dir runs/cto-rl/ablation/rsi/tables
+# (the committed run: --out results/cto-rl/ablation/<variant> --report-dir reports/cto-rl/ablation/<variant>).
 # The ablation ran two such one-worker calls side by side (the 2 cores), in priority order: ppo and
 # w0.50 (the comparable pair), rsi and wide (the diagnosis's remedies), residual, w0.75, w0.25, w0.00.
 # ppo and w0.50 are the campaign's seed-0 jump-up runs up to 500k (bench/grids/cto-rl-campaign.yaml).
 # The larger version, seeds 0-1 at 2 workers per call, is --seeds 0-1 --workers 2 (not run).
 # Extended to 1 M steps (results/cto-rl/ablation/<variant>.1M/, the six non-default variants): the 500k
-# folder copied with its checkpoints (cp -a results/cto-rl/ablation/rsi results/cto-rl/ablation/rsi.1M),
-# then the same command with --timesteps 1000000, --out results/cto-rl/ablation/rsi.1M and --report-dir
-# reports/cto-rl/ablation/rsi.1M continues the copy from its final checkpoint. space.1M was trained
+# folder copied with its checkpoints (cp -a runs/cto-rl/ablation/rsi runs/cto-rl/ablation/rsi.1M), then
+# the same command with --timesteps 1000000, --out runs/cto-rl/ablation/rsi.1M (committed:
+# results/cto-rl/ablation/rsi.1M) continues the copy from its final checkpoint. space.1M was trained
 # at 1 M from step 0 (its variant says so).
 # Analysis (40 episodes per height and run):
 #   bench evaluate --runs results/cto-rl/ablation --sweep height=0:0.4:0.05 --episodes 40 --workers 2 --report-dir reports/cto-rl/ablation/evaluate --quiet

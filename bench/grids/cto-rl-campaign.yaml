@@ -2,10 +2,14 @@
 # x seeds 0-2 at 1 M env steps per run, periodic evaluation every 100 000 steps, 10 test episodes per
 # final model. Reproduces the committed results/cto-rl/campaign/ (its grid.json records grid seed000
 # with --timesteps 1000000 --eval-freq 100000: these cells) and its tables reports/cto-rl/campaign/.
+# A rerun trains the same runs into a fresh --out (every hyperparameter the committed manifests record
+# is what this file resolves: tests/grid/test_campaigns.py); the committed cto-rl folders predate the
+# imitation keys added since, so `bench grid` refuses to continue them in place (other hyperparameters).
 # `bench grid` orders cells env > algo > seed; the campaign ran seed by seed, so that each seed's
 # comparable pairs (jump-up cto-rl and ppo, then hurdle) train side by side on the 2 workers first:
-#   bench grid --grid cto-rl-campaign --seeds 0 --workers 2 --out results/cto-rl/campaign --report-dir reports/cto-rl/campaign
-#   then the same with --seeds 1, then without --seeds (trains seed 2, writes the tables over every cell).
+#   bench grid --grid cto-rl-campaign --seeds 0 --workers 2 --out runs/cto-rl/campaign --report-dir runs/cto-rl/campaign/tables
+#   then the same with --seeds 1, then without --seeds (trains seed 2, writes the tables over every cell);
+#   the committed run had --out results/cto-rl/campaign --report-dir reports/cto-rl/campaign.
 # Rerun the same command to resume. The analysis, 40 episodes per height, run and seed (episode seeds
 # 1 000 000+i, the same for every run): reports/cto-rl/seeds012/ comes from
 #   bench evaluate --runs results/cto-rl/campaign --sweep height=0:0.4:0.05 --episodes 40 --workers 2 --report-dir reports/cto-rl/seeds012/evaluate --quiet
