@@ -20,7 +20,7 @@ reads the repository back into its log layout and ``enjoy`` plays it::
       replay.mp4               a clip bench record wrote into <run>/videos/ (when it has one)
       README.md                model card: YAML metadata (library, tags, model-index with mean_reward
                                "mean +/- std"), evaluation, budget, hyperparameters with their sources
-      manifest.json, test_episodes.csv   the run's own records, unchanged
+      the manifest, test_episodes.csv    the run's own records (bench.runfolder's MANIFEST, TEST_EPISODES), unchanged
 
 ``std_reward`` is the population std (ddof=0), as SB3's ``evaluate_policy`` gives it to push_to_hub,
 so the number compares with the other models on the Hub; the card gives the ddof=1 one beside it.
@@ -45,6 +45,7 @@ from bench.errors import UserError
 from bench.export import (card_metadata, finished_manifest, hyperparameter_lines, register_module, zoo_algo,
                           zoo_args, zoo_config)
 from bench.io import atomic_write_json, atomic_write_text
+from bench.runfolder import EVAL_CSV, MANIFEST, TEST_EPISODES, RunFolder
 
 __all__ = ["hub_model_name", "hub_results", "zip_config", "hub_card", "export_hub"]
 
@@ -62,8 +63,6 @@ def hub_results(run_dir: Path, manifest: dict[str, Any]) -> dict[str, Any]:
     """results.json from the run's test episodes: the keys push_to_hub writes, std with ddof=0."""
     import numpy as np
     import pandas as pd
-
-    from bench.runfolder import RunFolder
 
     path = RunFolder(run_dir).test_episodes
     hint = "bench grid tests the cells it trains (test_episodes.csv), bench tune --final-test its final runs"
@@ -114,10 +113,11 @@ def _evaluations_npz(eval_csv: Path) -> bytes | None:
 
 def _metrics_zip(run_dir: Path, target: Path) -> None:
     names = sorted(p.name for p in run_dir.glob("*monitor.csv"))
+    eval_csv = RunFolder(run_dir).eval_csv
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
-        if (run_dir / "eval.csv").is_file():
-            z.write(run_dir / "eval.csv", "eval.csv")
-            npz = _evaluations_npz(run_dir / "eval.csv")
+        if eval_csv.is_file():
+            z.write(eval_csv, EVAL_CSV)
+            npz = _evaluations_npz(eval_csv)
             if npz is not None:
                 z.writestr("evaluations.npz", npz)
         for name in names:  # monitor.csv, env1.monitor.csv, ... -> rl-zoo3's 0.monitor.csv, 1.monitor.csv
@@ -200,7 +200,8 @@ def _write(stage: Path, run_dir: Path, manifest: dict[str, Any], algo: str, resu
 
     env = manifest["env"]
     name = hub_model_name(algo, env)
-    shutil.copyfile(run_dir / "model.zip", stage / f"{name}.zip")
+    folder = RunFolder(run_dir)
+    shutil.copyfile(folder.model, stage / f"{name}.zip")
     with zipfile.ZipFile(stage / f"{name}.zip") as z:
         z.extractall(stage / name)
     atomic_write_json(stage / "config.json", zip_config(stage / f"{name}.zip"))
@@ -209,12 +210,12 @@ def _write(stage: Path, run_dir: Path, manifest: dict[str, Any], algo: str, resu
     atomic_write_text(stage / "args.yml", yaml.safe_dump(zoo_args(manifest, algo, env_kwargs), sort_keys=True))
     atomic_write_text(stage / "env_kwargs.yml", yaml.safe_dump(env_kwargs))
     if manifest["hyperparams"].get("normalize"):
-        shutil.copyfile(run_dir / "vecnormalize.pkl", stage / VECNORMALIZE)
+        shutil.copyfile(folder.vecnormalize, stage / VECNORMALIZE)
     _metrics_zip(run_dir, stage / "train_eval_metrics.zip")
     atomic_write_json(stage / "results.json", results)
     if clip is not None:
         shutil.copyfile(clip, stage / REPLAY)
-    for extra in ("manifest.json", "test_episodes.csv"):
+    for extra in (MANIFEST, TEST_EPISODES):
         shutil.copyfile(run_dir / extra, stage / extra)
     atomic_write_text(stage / "README.md", hub_card(manifest, results, algo, clip))
 
