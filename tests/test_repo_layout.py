@@ -55,3 +55,24 @@ def test_the_moved_scripts_write_into_their_report_folders():
         report = Path(_load(script).REPORT)
         assert report == ROOT / folder, script
         assert (report / existing).is_file(), f"{script}: {report / existing} is missing"
+
+
+def _module_name(test_file: Path) -> str:
+    """The name pytest's default (prepend) import mode gives a test file: dotted up to the first
+    folder without an ``__init__.py``."""
+    parts, folder = [test_file.stem], test_file.parent
+    while (folder / "__init__.py").exists():
+        parts.insert(0, folder.name)
+        folder = folder.parent
+    return ".".join(parts)
+
+
+def test_test_modules_have_unique_import_names():
+    """Two test files with the same import name make pytest stop with 'import file mismatch' when
+    both are collected (a test folder without __init__.py and a file named like one elsewhere)."""
+    seen: dict[str, list[str]] = {}
+    for f in sorted((ROOT / "tests").rglob("test_*.py")):
+        seen.setdefault(_module_name(f), []).append(f.relative_to(ROOT).as_posix())
+    clashes = {name: files for name, files in seen.items() if len(files) > 1}
+    assert not clashes, f"test files sharing an import name (rename one or add __init__.py): {clashes}"
+    assert _module_name(ROOT / "tests" / "grid" / "test_campaigns.py") == "grid.test_campaigns"
