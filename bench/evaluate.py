@@ -3,7 +3,8 @@
 ``bench evaluate`` loads every final model under a folder, runs N test
 episodes per model with fixed seeds (episode i is reset with seed
 ``TEST_SEED_BASE + i`` for every model, so all algorithms face the same start
-states), in ``workers`` spawn processes (one torch thread each), and writes:
+states), in ``workers`` spawn processes (:func:`bench.procs.run_jobs`, one torch thread each), and
+writes:
 
 * ``episodes.csv``: one row per test episode (env, algo, seed, run_dir, episode,
   return, length, ``distance`` = the env's ``info[EnvEntry.distance_key]`` at the end
@@ -33,8 +34,7 @@ beside old aggregates.  The tables themselves are
 from __future__ import annotations
 
 import errno
-import os
-import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -188,15 +188,6 @@ class EvalOutput:
     budget: Any = None  # DataFrame of budget_table
 
 
-def _init_worker(parent_pid: int | None = None) -> None:
-    import torch
-
-    from bench.lock import die_with_parent
-
-    die_with_parent(parent_pid)  # no evaluation worker outlives a killed `bench evaluate`
-    torch.set_num_threads(1)
-
-
 def _evaluate_one(run_dir: str, episodes: int, swept, seed_base: int, skip_reason: str | None,
                   shown: str | None = None) -> dict:
     """One run folder -> ``{"rows": [...]}`` or ``{"reason": ...}``: all of its episodes or none.
@@ -226,31 +217,6 @@ def _evaluate_one(run_dir: str, episodes: int, swept, seed_base: int, skip_reaso
     return out
 
 
-class _Progress:
-    """tqdm bar on a terminal, else one line per run; nothing when ``enabled`` is False."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.enabled = enabled
-        self.bar = None
-        if enabled and sys.stdout.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc="evaluate", unit="run", file=sys.stdout)
-
-    def line(self, text: str) -> None:
-        if not self.enabled:
-            return
-        if self.bar is not None:
-            self.bar.write(text)
-            self.bar.update(1)
-        else:
-            print(text, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _describe(res: dict) -> str:
     if res["reason"]:
         return f"skipped {res['run_dir']}: {res['reason']}"
@@ -260,9 +226,11 @@ def _describe(res: dict) -> str:
 
 def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None,
                   seed_base: int = TEST_SEED_BASE, progress: bool = True, workers: int = 1) -> EvalOutput:
-    """Evaluate every run under ``runs`` in ``workers`` processes and swap the tables into ``out``.
+    """Evaluate every run under ``runs`` in ``workers`` processes (:func:`bench.procs.run_jobs`; one
+    worker: in this process) and swap the tables into ``out``.
 
-    ``progress``: a bar on a terminal (tqdm), else one line per run; False: silent.
+    ``progress``: one line per run, and a live status line on a terminal (:class:`bench.progress.Progress`);
+    False: silent.
     Bad input (no run folder, a file as ``runs``, a bad sweep, ``episodes`` or ``workers``
     below 1) raises :class:`UserError` before anything is written.
     """
@@ -289,48 +257,60 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
                                 Path(runs))
 
 
+EVALUATE_JOB = "bench.evaluate:_evaluate_one"
+"""What a worker of :func:`bench.procs.run_jobs` calls for one run folder (``module:function``)."""
+
+
+@contextmanager
+def _one_torch_thread(here: bool):
+    """``here``: the runs are evaluated in this process, with one torch thread as in the workers
+    (the same float results whatever ``--workers``); the caller's setting comes back after."""
+    if not here:
+        yield
+        return
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _worker_failure(shown: str, payload: str) -> dict:
+    """A run whose worker ended without its result: a full disk (``error: ...`` from
+    :func:`bench.errors.failure_line`) stops the evaluation in one line; a dead worker skips its run."""
+    if payload.startswith("error: "):
+        raise CommandFailed(f"evaluating {shown}: {payload[len('error: '):]}")
+    reason = f"evaluation {payload}" if payload.startswith("worker ") else f"evaluation worker failed ({payload})"
+    return {"run_dir": shown, "rows": [], "manifest": None, "reason": reason}
+
+
 def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers, root):
     import pandas as pd
 
-    jobs = [(str(d), episodes, swept, seed_base, sweep_skips.get(envs_of.get(d, "")), shown_path(d, root))
-            for d in run_dirs]
-    results: list[dict | None] = [None] * len(jobs)
-    bar = _Progress(len(jobs), progress)
-    try:
-        if workers == 1 or len(jobs) == 1:
-            import torch
+    from bench.procs import Job, run_jobs
+    from bench.progress import Progress
 
-            threads = torch.get_num_threads()
-            torch.set_num_threads(1)  # as in the workers: the same float results whatever --workers
-            try:
-                for i, job in enumerate(jobs):
-                    results[i] = _evaluate_one(*job)
-                    bar.line(_describe(results[i]))
-            finally:
-                torch.set_num_threads(threads)
-        else:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor, as_completed
+    jobs = [Job(i, EVALUATE_JOB, (str(d), episodes, swept, seed_base, sweep_skips.get(envs_of.get(d, "")),
+                                  shown_path(d, root))) for i, d in enumerate(run_dirs)]
+    workers = min(workers, len(jobs))
+    results: list[dict] = [{}] * len(jobs)
+    running: set[int] = set()
+    with Progress(len(jobs), unit="runs", quiet=not progress) as bar:
+        def started(job: Job) -> None:
+            running.add(job.key)
+            bar.update(running=len(running))
 
-            with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("spawn"),
-                                     initializer=_init_worker, initargs=(os.getpid(),)) as pool:
-                futures = {pool.submit(_evaluate_one, *job): i for i, job in enumerate(jobs)}
-                try:
-                    for fut in as_completed(futures):
-                        i = futures[fut]
-                        try:
-                            results[i] = fut.result()
-                        except Exception as exc:  # noqa: BLE001 - a dead worker skips its run, not the others
-                            if disk_error_line(exc) is not None:  # a full disk stops all, in one line
-                                raise CommandFailed(f"evaluating {jobs[i][-1]}: {disk_error_line(exc)}") from None
-                            results[i] = {"run_dir": jobs[i][-1], "rows": [], "manifest": None,
-                                          "reason": f"evaluation worker died ({type(exc).__name__}: {exc})"}
-                        bar.line(_describe(results[i]))
-                except BaseException:  # Ctrl-C, SIGTERM: finish the runs in hand, start no other
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    raise
-    finally:
-        bar.close()
+        def done(job: Job, ok: bool, payload) -> None:
+            running.discard(job.key)
+            bar.update(running=len(running))
+            res = results[job.key] = payload if ok else _worker_failure(job.args[-1], payload)
+            bar.finish(_describe(res), failed=bool(res["reason"]))
+
+        with _one_torch_thread(here=workers == 1):  # Ctrl-C, SIGTERM: the runner stops its workers
+            run_jobs(jobs, workers, done, on_start=started, in_process=True)
 
     rows = [r for res in results for r in res["rows"]]
     skipped = [(res["run_dir"], res["reason"]) for res in results if res["reason"]]

@@ -14,6 +14,10 @@ Two handlers, because the two kinds of process need different things:
   (writing its manifest) is not cut short when Ctrl-C reaches the worker from the terminal and its
   parent's SIGTERM follows.  A worker that does not end in time is SIGKILLed by its parent
   (:func:`stop_processes`).
+
+A worker starts with SIGINT ignored (:func:`starting_worker` around its start: exec keeps an
+ignored disposition) until :func:`interrupt_once` installs its handler, so a Ctrl-C while it is
+still importing prints no traceback from it; its driver gets that Ctrl-C and stops it.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import threading
 from contextlib import contextmanager
 from typing import Iterable, Iterator
 
-__all__ = ["terminate_as_interrupt", "interrupt_once", "stop_processes", "STOP_GRACE_S"]
+__all__ = ["terminate_as_interrupt", "interrupt_once", "starting_worker", "stop_processes", "STOP_GRACE_S"]
 
 STOP_GRACE_S = 30.0
 """How long a parent waits for its stopped workers to write their manifests before SIGKILL."""
@@ -48,17 +52,42 @@ def terminate_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+def _ignore(signum, frame):  # noqa: ARG001 - signal handler signature
+    """A later signal, ignored.  A Python handler, not SIG_IGN: a SIGTERM that arrived with the first
+    SIGINT (Ctrl-C and the driver's SIGTERM together) would otherwise raise ``OSError: Signal 15
+    ignored due to race condition`` in the middle of the clean-up."""
+
+
 def _once(signum, frame):  # noqa: ARG001 - signal handler signature
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, _ignore)
+    signal.signal(signal.SIGTERM, _ignore)
     raise KeyboardInterrupt(f"signal {signum}")
 
 
 def interrupt_once() -> None:
-    """In a worker process: the first SIGINT/SIGTERM raises KeyboardInterrupt, later ones are ignored."""
+    """In a worker process: the first SIGINT/SIGTERM raises KeyboardInterrupt, later ones are ignored.
+    A SIGINT held back while the worker started (:func:`starting_worker`) is dropped: its driver had it."""
     if threading.current_thread() is threading.main_thread():
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # still ignored here: a pending one is dropped
         signal.signal(signal.SIGINT, _once)
         signal.signal(signal.SIGTERM, _once)
+
+
+@contextmanager
+def starting_worker() -> Iterator[None]:
+    """Around the start of a worker process (in its driver's main thread): the worker inherits SIGINT
+    ignored; meanwhile the driver holds SIGINT blocked, so a Ctrl-C in that moment reaches it just
+    after (Linux never discards a blocked signal) instead of being lost."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def stop_processes(procs: Iterable, grace: float = STOP_GRACE_S) -> None:

@@ -361,8 +361,8 @@ def test_full_disk_while_writing_the_tables_keeps_the_previous_set(tmp_path, toy
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_full_disk_while_evaluating_stops_in_one_line_and_keeps_the_tables(toy_runs, tmp_path, monkeypatch,
                                                                              capsys, workers):
-    """A full disk in an evaluation worker is no reason to skip its run (issue 31): one line, exit 1."""
-    import concurrent.futures as cf
+    """A full disk in an evaluation worker is no reason to skip its run (issue 31): one line, exit 1,
+    the same line in this process (one worker) and in the worker processes of bench.procs."""
     import errno
     import os
 
@@ -373,18 +373,10 @@ def test_a_full_disk_while_evaluating_stops_in_one_line_and_keeps_the_tables(toy
     assert main(args) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
 
-    class InThreads(cf.ThreadPoolExecutor):  # the pool in this process, so the patch below reaches its workers
-        def __init__(self, max_workers, mp_context=None, initializer=None, initargs=()):
-            super().__init__(max_workers=max_workers)
-
-    def full(*a, **k):
-        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), "shm/obs.npy")
-
-    monkeypatch.setattr(cf, "ProcessPoolExecutor", InThreads)
-    monkeypatch.setattr("bench.evaluate.run_episodes", full)
+    monkeypatch.setattr("bench.evaluate.EVALUATE_JOB", "eval_workers:on_full_disk")  # tests/eval_workers.py
     capsys.readouterr()
     assert main([*args, "--workers", str(workers)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("error: evaluating ToyTarget-v0/" if workers > 1 else "error: "), err
+    assert len(err) == 1 and err[0].startswith("error: evaluating ToyTarget-v0/"), err
     assert f"{os.strerror(errno.ENOSPC)} writing 'shm/obs.npy'; free space or choose another --out" in err[0]
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before  # nothing half-written

@@ -51,3 +51,15 @@ class ToyTarget(gym.Env):
         if done:
             info["is_success"] = self.sq_err / self.t < self.success_mse
         return self._obs(), reward, False, done, info
+
+
+def register() -> None:
+    """ToyTarget-v0 and its variants in gymnasium's registry (conftest, and workers of the suite's
+    process runner, which start in a fresh interpreter)."""
+    if "ToyTarget-v0" not in gym.registry:
+        gym.register("ToyTarget-v0", entry_point="toy_env:ToyTarget", max_episode_steps=20)
+        gym.register("ToyNaN-v0", entry_point="toy_env:ToyTarget", kwargs={"nan_after": 150},
+                     max_episode_steps=20)
+        # success when the mean squared error is below 0.2: some episodes succeed, some do not
+        gym.register("ToyLoose-v0", entry_point="toy_env:ToyTarget", kwargs={"success_mse": 0.2},
+                     max_episode_steps=20)

@@ -1,4 +1,4 @@
-"""The local engine: each cell in its own spawn process (:func:`bench.grid.pool.run_jobs`); the
+"""The local engine: each cell in its own spawn process (:func:`bench.procs.run_jobs`); the
 driver's result handler (:data:`OnResult`) counts every finished cell."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable
 
-from bench.grid.pool import Job, run_jobs
+from bench.procs import Job, run_jobs
 
 OnResult = Callable[[Any, bool, Any], Any]
 """What an engine calls for every finished cell: ``on_result(cell, ok, payload)`` with the cell's

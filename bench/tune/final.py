@@ -79,9 +79,9 @@ def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int
 
 
 def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[int], episodes: int) -> list:
-    """One :class:`bench.grid.pool.Job` per seed, running :func:`final_seed` (resume or retrain, as
+    """One :class:`bench.procs.Job` per seed, running :func:`final_seed` (resume or retrain, as
     :func:`_reusable` decides from the folder's manifest)."""
-    from bench.grid.pool import Job
+    from bench.procs import Job
 
     a = study.user_attrs
     key = final_key(study, best_file, timesteps)
@@ -115,7 +115,7 @@ def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
     import pandas as pd
 
     from bench.errors import UserError
-    from bench.grid.pool import run_jobs
+    from bench.procs import run_jobs
     from bench.grid.state import TEST_EPISODES
 
     a = study.user_attrs
