@@ -10,7 +10,7 @@ writes:
   return, length, ``distance`` = the env's ``info[EnvEntry.distance_key]`` at the end
   minus at reset (NaN / absent when the env exposes none, e.g. BipedalWalker), and
   ``is_success`` plus task parameters where the env reports them);
-* ``test_rewards_<env>.{csv,md,tex}``: seed 001's Table 2, rows Test-1..Test-N and
+* ``test_rewards_<env>.{csv,md,tex}``: paper 001's Table 2, rows Test-1..Test-N and
   Mean, one column per algorithm (the mean over seeds of test i when an algorithm
   has several seeds);
 * ``aggregate.{csv,md,tex}``: env x algo mean, std over episodes and std of the
@@ -51,6 +51,8 @@ from bench.sweep import MAX_SWEEP_VALUES, check_sweep, parse_sweep  # noqa: F401
 from bench.tables import TEST_SEED_BASE, budget_table, staged, write_tables
 
 FIXED_COLUMNS = ["env", "algo", "seed", "run_dir", "episode", "return", "length", "distance"]
+EVALUATE_JOB = "bench.evaluate:_evaluate_one"
+"""What a worker of :func:`bench.procs.run_jobs` calls for one run folder (``module:function``)."""
 COUNTED_STATUSES = ("complete", "stopped")
 """Run statuses whose final model counts, in ``bench evaluate`` and ``bench report`` alike:
 ``complete`` (trained to its budget) and ``stopped`` (ended on purpose by a stop hook, with a
@@ -255,10 +257,6 @@ def evaluate_runs(runs: Path, episodes: int, out: Path, sweep: str | None = None
     with exclusive(out / FOLDER_LOCK, str(out)):  # one writer of this table set, for the whole evaluation
         return _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, envs_of, progress, workers,
                                 Path(runs))
-
-
-EVALUATE_JOB = "bench.evaluate:_evaluate_one"
-"""What a worker of :func:`bench.procs.run_jobs` calls for one run folder (``module:function``)."""
 
 
 @contextmanager

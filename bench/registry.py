@@ -153,28 +153,28 @@ class AlgoEntry:
         return _load(self.env_wrapper)(env, hp, env_entry, training=training)
 
 
-# Block height and distance ranges of the Laikago tasks (seed 000), as the envs check them.
+# Block height and distance ranges of the Laikago tasks (paper 000), as the envs check them.
 from envs import TASK_PARAM_RANGES as LAIKAGO_TASK_PARAMS  # noqa: E402  (imports no simulator)
 
 ENVS: dict[str, EnvEntry] = {
     e.id: e
     for e in [
         EnvEntry("BipedalWalker-v3", "box2d", eval_freq=20_000, eval_episodes=5,
-                 description="Box2D 2-D biped, 24-dim obs, 4 torques (seed 001)"),
+                 description="Box2D 2-D biped, 24-dim obs, 4 torques (paper 001)"),
         EnvEntry("HalfCheetah-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
-                 description="MuJoCo planar cheetah, 17-dim obs, 6 torques (seed 002)"),
+                 description="MuJoCo planar cheetah, 17-dim obs, 6 torques (paper 002)"),
         EnvEntry("Hopper-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
-                 description="MuJoCo one-legged hopper, 11-dim obs, 3 torques (seed 002)"),
+                 description="MuJoCo one-legged hopper, 11-dim obs, 3 torques (paper 002)"),
         EnvEntry("Walker2d-v5", "mujoco", eval_freq=10_000, eval_episodes=5, distance_key="x_position",
-                 description="MuJoCo planar biped, 17-dim obs, 6 torques (seed 002)"),
+                 description="MuJoCo planar biped, 17-dim obs, 6 torques (paper 002)"),
         EnvEntry("LaikagoJumpUp-v0", "laikago", eval_freq=20_000, eval_episodes=10,
                  register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
                  info_keywords=("is_success",), distance_key="x_position",
-                 description="Laikago quadruped jumps onto a 0-0.4 m block (seed 000)"),
+                 description="Laikago quadruped jumps onto a 0-0.4 m block (paper 000)"),
         EnvEntry("LaikagoHurdle-v0", "laikago", eval_freq=20_000, eval_episodes=10,
                  register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
                  info_keywords=("is_success",), distance_key="x_position",
-                 description="Laikago quadruped clears a 0-0.4 m, 0.6 m wide hurdle (seed 000)"),
+                 description="Laikago quadruped clears a 0-0.4 m, 0.6 m wide hurdle (paper 000)"),
         # v1: physics at 5 ms x 6 (same 30 ms control step), ~2x faster; optional training aids
         EnvEntry("LaikagoJumpUp-v1", "laikago", eval_freq=20_000, eval_episodes=10,
                  register_module="envs", task_params=LAIKAGO_TASK_PARAMS,
@@ -208,7 +208,7 @@ ALGOS: dict[str, AlgoEntry] = {
                   smoke={"learning_starts": 100, "batch_size": 32, "buffer_size": 1000},
                   backends={"sbx": "sbx:TD3"}),
         AlgoEntry("cto-rl", "stable_baselines3:PPO", "on_policy",
-                  "CTO-RL: PPO + imitation of the CTO buffer (seed 000; bench/ctorl)",
+                  "CTO-RL: PPO + imitation of the CTO buffer (paper 000; bench/ctorl)",
                   smoke={"n_envs": 1, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
                   env_wrapper="bench.ctorl:wrap_env", extra_keys="bench.ctorl:HYPERPARAMS",
                   families=("laikago",), validator="bench.ctorl:validate"),

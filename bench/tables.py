@@ -1,5 +1,5 @@
 """The tables of ``bench evaluate`` (and of ``bench grid``): from a tidy episodes table to
-seed 001's per-test table, the aggregate table, success by task parameter, the training budget
+paper 001's per-test table, the aggregate table, success by task parameter, the training budget
 and the skipped runs, in CSV / Markdown / LaTeX; and the swap that puts a complete set of
 tables in place at once.
 
@@ -220,7 +220,7 @@ def recover(out: Path) -> list[Path]:
 
 # ---------------------------------------------------------------------------- tables
 def test_reward_table(df, env: str):
-    """Seed 001 Table 2 for one env: rows Test-1..Test-N and Mean, a column per algorithm."""
+    """Paper 001 Table 2 for one env: rows Test-1..Test-N and Mean, a column per algorithm."""
     import pandas as pd
 
     sub = df[df["env"] == env]

@@ -3,7 +3,7 @@
 String entry points only: importing this package imports neither MuJoCo nor
 the environment module; ``gymnasium.make`` does that on first use.
 
-Versions (Gymnasium's ``-vN``): ``v0`` is seed 000's env as the committed v0
+Versions (Gymnasium's ``-vN``): ``v0`` is paper 000's env as the committed v0
 results used it (physics dt 2 ms x 15 substeps); ``v1`` is the same task with
 physics at 5 ms x 6 substeps (the same 30 ms control step, 600-step / 18 s
 horizon) and contact time constant 2 x dt (``V1_KWARGS``), about 2x faster.
@@ -13,7 +13,7 @@ from gymnasium.envs.registration import register, registry
 
 ENV_IDS = ("LaikagoJumpUp-v0", "LaikagoHurdle-v0", "LaikagoJumpUp-v1", "LaikagoHurdle-v1")
 
-#: valid closed ranges of the task parameters (seed 000: block height 0-0.4 m,
+#: valid closed ranges of the task parameters (paper 000: block height 0-0.4 m,
 #: position 0-10 m); ``reset(options=...)`` and the constructor reject anything
 #: else, and bench's registry reads them from here (``EnvEntry.task_params``).
 TASK_PARAM_RANGES = {"height": (0.0, 0.4), "x": (0.0, 10.0)}

@@ -1,4 +1,4 @@
-# A2C search space (bench tune --algo a2c).  Seed 001 tuned lr, gamma, GAE lambda, entropy coef.
+# A2C search space (bench tune --algo a2c).  Paper 001 tuned lr, gamma, GAE lambda, entropy coef.
 algo: a2c
 fixed: {}
 space:

@@ -1,4 +1,4 @@
-# PPO search space (bench tune --algo ppo).  Seed 001 tuned lr, gamma, GAE lambda, entropy coef.
+# PPO search space (bench tune --algo ppo).  Paper 001 tuned lr, gamma, GAE lambda, entropy coef.
 algo: ppo
 fixed: {}                       # merged into every trial (on top of the preset)
 space:

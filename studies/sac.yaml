@@ -1,4 +1,4 @@
-# SAC search space (bench tune --algo sac).  Seed 001 tuned lr, gamma, Polyak tau.
+# SAC search space (bench tune --algo sac).  Paper 001 tuned lr, gamma, Polyak tau.
 algo: sac
 fixed:
   buffer_size: 300000           # bounded so a trial's replay buffer stays small

@@ -1,8 +1,8 @@
-# Seed 001's search space for A2C on BipedalWalker-v3 (bench tune --algo a2c --space seed001_a2c):
-# exactly the hyperparameters seed 001 tuned (learning rate, discount, GAE lambda, entropy
+# Paper 001's search space for A2C on BipedalWalker-v3 (bench tune --algo a2c --space seed001_a2c):
+# exactly the hyperparameters paper 001 tuned (learning rate, discount, GAE lambda, entropy
 # coefficient); everything else comes from the preset (--preset seed001: SB3 class defaults).
-# Seed 001 gives no ranges; these are the customary ones (rl-baselines3-zoo's for PPO/A2C), and
-# they contain seed 001's optimum (Table 1).
+# Paper 001 gives no ranges; these are the customary ones (rl-baselines3-zoo's for PPO/A2C), and
+# they contain paper 001's optimum (Table 1).
 algo: a2c
 replace: true
 space:

@@ -1,4 +1,4 @@
-# TD3 search space (bench tune --algo td3).  Seed 001 tuned lr, gamma, Polyak tau.
+# TD3 search space (bench tune --algo td3).  Paper 001 tuned lr, gamma, Polyak tau.
 algo: td3
 fixed:
   buffer_size: 300000

@@ -39,7 +39,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress lines (one per stage and every few generations)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--env-version", default="v0", choices=("v0", "v1"),
-                   help="env version: v0 (seed 000's, the committed buffers) or v1 (5 ms physics); default v0")
+                   help="env version: v0 (paper 000's, the committed buffers) or v1 (5 ms physics); default v0")
     p.add_argument("--out", type=Path, default=None, help="run folder (default $BENCH_HOME/cto/<task>, or runs/cto/<task>)")
     add_flag(p, "--report-dir", type=Path, default=None, metavar="DIR",
              help="also write the table/curves/strip to this folder (e.g. reports/cto)")

@@ -14,7 +14,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "evaluate", help="run test episodes of trained models and write reward tables",
         description="Load every final model under --runs, run --episodes deterministic test episodes each "
-                    "(episode i seeded 1000000+i for every model) and write episodes.csv, seed 001's "
+                    "(episode i seeded 1000000+i for every model) and write episodes.csv, paper 001's "
                     "per-test table per env, an aggregate table (return, length, forward distance) and "
                     "the training budget, as CSV, Markdown and LaTeX. Bad run folders are skipped with "
                     "their reason (skipped.csv).")

@@ -29,7 +29,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     "Hopper-v5, 2 seeds x 20 000 steps); default out: runs/grid/<grid>/ under $BENCH_HOME or "
                     "the current folder. Rerun the same command to resume.")
     p.add_argument("--grid", default=None, metavar="NAME|FILE",
-                   help="a shipped grid (main, smoke, seed000, seed001, seed002) or a grid YAML file")
+                   help="a shipped grid (bench list --grids: main, smoke, paper-cto-rl, paper-tpe, paper-pg, ...; "
+                        "the old names seed000, seed001, seed002 still work, deprecated) or a grid YAML file")
     p.add_argument("--envs", default=None, help="comma-separated env ids (a one-off grid, or override --grid's)")
     p.add_argument("--algos", default=None, help="comma-separated algorithms (override the grid's)")
     p.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 (override the grid's)")

@@ -23,18 +23,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def list_grids() -> None:
     """One line per shipped grid; a grid that no longer validates shows its error instead."""
     from bench.errors import UserError
-    from bench.grid.spec import load_grid, shipped_grids
+    from bench.grid.spec import ALIASES, load_grid, shipped_grids
 
     print("Grids (bench grid NAME; cells = envs x algos x seeds):")
-    for name in shipped_grids():
+    names = shipped_grids()
+    width = max(map(len, names), default=10)
+    for name in names:
         try:
             g = load_grid(name)
         except UserError as exc:
-            print(f"  {name:<10} invalid: {exc}")
+            print(f"  {name:<{width}} invalid: {exc}")
             continue
         cells = len(g.envs) * len(g.algos) * len(g.seeds)
-        print(f"  {name:<10} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<8} {g.description}")
-        print(f"  {'':<10} envs {', '.join(g.envs)}; algos {', '.join(g.algos)}; seeds {len(g.seeds)}")
+        print(f"  {name:<{width}} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<8} {g.description}")
+        print(f"  {'':<{width}} envs {', '.join(g.envs)}; algos {', '.join(g.algos)}; seeds {len(g.seeds)}")
+    print("Old names, still accepted (deprecated): " + ", ".join(f"{old} = {new}" for old, new in ALIASES.items()))
 
 
 def list_spaces() -> None:

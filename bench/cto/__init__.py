@@ -1,4 +1,4 @@
-"""Curricular trajectory optimisation (seed 000's CTO): CMA-ES over open-loop keyframes on a
+"""Curricular trajectory optimisation (paper 000's CTO): CMA-ES over open-loop keyframes on a
 curriculum of block heights, producing the reference-trajectory buffer CTO-RL imitates.
 
 * :mod:`bench.cto.trajectory` parametrisation and objective (documented choices)

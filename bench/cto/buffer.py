@@ -122,7 +122,7 @@ class Buffer:
                 "is_success": bool(a["is_success"][k]), "objective": float(a["objective"][k])}
 
     def for_height(self, h: float) -> int:
-        """Index of the stage with the smallest height >= h (seed 000's rule), else the highest."""
+        """Index of the stage with the smallest height >= h (paper 000's rule), else the highest."""
         hs = self.heights
         idx = np.flatnonzero(hs >= h - 1e-9)
         return int(idx[np.argmin(hs[idx])]) if idx.size else int(np.argmax(hs))

@@ -1,4 +1,4 @@
-"""CMA-ES over a curriculum of block heights (seed 000's CTO), and the vanilla baseline.
+"""CMA-ES over a curriculum of block heights (paper 000's CTO), and the vanilla baseline.
 
 Curricular run: M stages at heights ``linspace(0, max_height, M)`` (0.05 m apart
 for the defaults M = 9, 0.4 m). Stage 0 starts CMA-ES at the standing pose

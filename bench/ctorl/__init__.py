@@ -1,4 +1,4 @@
-"""CTO-RL (seed 000): PPO on a Laikago task with the imitation reward of a CTO buffer.
+"""CTO-RL (paper 000): PPO on a Laikago task with the imitation reward of a CTO buffer.
 
 The registry entry ``cto-rl`` (bench/registry.py) is plain ``stable_baselines3:PPO`` (a saved
 model loads with ``PPO.load``) plus three hooks read from here:
@@ -10,7 +10,7 @@ model loads with ``PPO.load``) plus three hooks read from here:
 * :func:`wrap_env` (``env_wrapper``): the imitation wrapper around every training, evaluation and
   test env, of the version the ``imitation`` hyperparameter names: ``v2``
   (:class:`~bench.ctorl.imitation_v2.ImitationV2`, the default for new runs) or ``v1``
-  (:class:`~bench.ctorl.imitation.CTOImitation`, the seed-000 campaign's). A manifest without the
+  (:class:`~bench.ctorl.imitation.CTOImitation`, the paper 000 campaign's). A manifest without the
   key (every run before v2) rebuilds v1, so committed runs evaluate as before; ``rsi`` / ``rsi_prob``
   ``null`` take the version's default (v1 off / 0.9, v2 on / 0.5) and committed manifests record
   their values.
@@ -35,7 +35,7 @@ CLOCKS = ("time", "space")  # the imitation wrapper's reference clocks (bench.ct
 
 HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "imitation": ((str,), "v2", "imitation wrapper: v2 (bench.ctorl.imitation_v2) or v1 (bench.ctorl.imitation, "
-                                "the seed-000 campaign's; a manifest without this key is v1)"),
+                                "the paper 000 campaign's; a manifest without this key is v1)"),
     "w_imi": ((float,), 0.5, "imitation weight w_I in [0, 1]: r = w_I r_imi + (1 - w_I) r_task"),
     "buffer": ((str,), None, "CTO buffer (folder or buffer.npz); null = the committed seed-0 buffer of the task"),
     "start_tol": ((float,), 0.05, "m: the reference clock starts when the trunk is this close to s_0 (block-relative)"),
@@ -49,7 +49,7 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "rsi_prob": ((float, type(None)), None, "with rsi: probability of starting in a reference state; null = the "
                                             "version's default (v1 0.9 as motion_imitation, v2 0.5)"),
     "residual": ((bool,), False, "residual actions: the env gets clip(reference action + policy action)"),
-    "clock": ((str,), "time", "reference clock: time (one reference step per env step, seed 000) or space "
+    "clock": ((str,), "time", "reference clock: time (one reference step per env step, paper 000) or space "
                               "(the reference state at the robot's block-relative x); v1 only"),
     # v2 only (bench.ctorl.imitation_v2); v1 ignores them and its k_* scales are v1 only
     "handover": ((int,), 10, "v2: the clock starts at the nearest reference phase in 0..handover steps"),

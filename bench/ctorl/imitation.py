@@ -1,4 +1,4 @@
-"""CTO-RL's imitation reward (seed 000) as a Gymnasium wrapper around a Laikago task.
+"""CTO-RL's imitation reward (paper 000) as a Gymnasium wrapper around a Laikago task.
 
 Reward (training): ``r = w_imi * r_imi + (1 - w_imi) * r_task`` with ``r_task`` the env's
 own reward (the one CTO optimised). Evaluation (``training=False``): the wrapper returns
@@ -29,7 +29,7 @@ every block distance ``x``: the buffer was optimised with the block at ``x = 0``
 stored in the buffer; they are computed here by forward kinematics of the stored ``qpos``
 (the same function is applied to the robot), so the buffer format is unchanged.
 
-Reference and clock (seed 000): at every reset the env itself samples ``height ~ U[0, 0.4]``
+Reference and clock (paper 000): at every reset the env itself samples ``height ~ U[0, 0.4]``
 and ``x ~ U[0, 10]`` (its ``height_range`` / ``x_range``); the reference is the buffer stage
 with the smallest height >= height (:meth:`bench.cto.buffer.Buffer.for_height`). Only the
 reference's states ``0 .. first_success_step + 1`` (the first state with success) are
@@ -37,7 +37,7 @@ imitated; the stored trajectories fall after that (reports/cto/README.md). While
 block-relative trunk x is more than ``start_tol`` short of the reference start's (-0.5 m),
 the clock waits and ``r_imi`` compares against the first reference state ``s_0``; from the
 step on which it gets there the clock advances one reference step per env step (``clock =
-"time"``, the default and seed 000's). Option ``clock = "space"`` (ours, off by default): the clock
+"time"``, the default and paper 000's). Option ``clock = "space"`` (ours, off by default): the clock
 follows the robot's block-relative trunk x instead of time, i.e. it stands at the first reference
 state whose x (running maximum) is at or beyond the robot's, never moving back, and the reference
 ends once the robot passes its last x. A policy that runs faster or slower than the reference (the
@@ -50,7 +50,7 @@ False, ``r_imi`` reported as 0). Holding the last state instead would keep rewar
 reference's success pose at its block-relative position, i.e. pull the trunk back against
 the forward reward that the task still pays after the block is cleared; the stored
 trajectories beyond success are not worth imitating; and handing over to the task reward
-is what seed 000 describes the policy doing anyway ("learns to move away from the IL
+is what paper 000 describes the policy doing anyway ("learns to move away from the IL
 component"). A stage without success (not in the committed seed-0 buffers) is imitated
 over its whole stored length.
 

@@ -1,6 +1,6 @@
 """CTO-RL imitation wrapper v2 (``imitation: v2``): DeepMimic / motion_imitation practice.
 
-Issue 28 measured why the v1 wrapper (:mod:`bench.ctorl.imitation`, the seed-000 campaign's) is
+Issue 28 measured why the v1 wrapper (:mod:`bench.ctorl.imitation`, the paper 000 campaign's) is
 inert: it pays a standing bonus while the robot waits for the reference clock, compares a running
 robot with a reference that starts at rest, and its motion_imitation kernel scales make a one-step
 phase error cost 75-90 % of the pose term. v2 changes, each a documented deviation from v1:

@@ -1,4 +1,4 @@
-"""Forward speed to success: CTO reference trajectories against trained policies (seed 000's
+"""Forward speed to success: CTO reference trajectories against trained policies (paper 000's
 "2-3x faster than the original trajectories").
 
 Speed = forward distance of the trunk from the episode's start to its first success, divided by

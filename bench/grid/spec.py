@@ -1,7 +1,8 @@
 """Grids as data: a YAML file names envs, algos, seeds, budgets, preset, overrides, eval settings.
 
 Shipped grids live in ``bench/grids/<name>.yaml`` and are addressed by name
-(``bench grid --grid seed002``); any other YAML file is addressed by its path.
+(``bench grid --grid paper-pg``); any other YAML file is addressed by its path.  The grids of the
+three papers are named by their content (:data:`ALIASES` keeps their old names working).
 A grid is validated against the registries when it is loaded, so an unknown
 algorithm, env or key is one line before anything runs.
 
@@ -28,19 +29,25 @@ from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from bench.errors import UserError
+from bench.errors import BenchWarning, UserError
 from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
 KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides",
         "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget"}
 EVAL_KEYS = {"freq", "episodes"}
+ALIASES = {"seed000": "paper-cto-rl", "seed001": "paper-tpe", "seed002": "paper-pg"}
+"""Old names of shipped grids -> their files' names now (issue 29: the papers' numbers read like
+random seeds, as in ``results/seed001-tuned/.../seed1/``).  An old name still loads, with one ``warning:`` line, and the grid
+keeps that old name: its default ``--out`` folder and its tables' captions ("Budget of grid
+seed001") are those of before, so committed outputs regenerate byte for byte."""
 
 
 @dataclass(frozen=True)
@@ -113,10 +120,15 @@ def load_grid(name_or_path: str | Path) -> Grid:
     """A shipped grid by name, or a grid YAML file by path; validated against the registries."""
     text = str(name_or_path)
     path = Path(text)
+    name = None
     if not (path.suffix in (".yaml", ".yml") or path.is_file() or "/" in text):
-        path = GRID_DIR / f"{text}.yaml"
+        if text in ALIASES:
+            warnings.warn(f"grid {text} is deprecated; use {ALIASES[text]}", BenchWarning, stacklevel=2)
+            name = text
+        path = GRID_DIR / f"{ALIASES.get(text, text)}.yaml"
         if not path.is_file():
-            close = difflib.get_close_matches(text, shipped_grids(), n=3, cutoff=0.3)
+            close = difflib.get_close_matches(text, [*shipped_grids(), *ALIASES], n=3, cutoff=0.3)
+            close = list(dict.fromkeys(ALIASES.get(c, c) for c in close))  # an old name's match: its new name
             hint = f"did you mean {', '.join(close)}? " if close else ""
             raise UserError(f"unknown grid '{text}': {hint}use one of {', '.join(shipped_grids())} "
                             f"or the path of a grid YAML file")
@@ -131,7 +143,7 @@ def load_grid(name_or_path: str | Path) -> Grid:
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"grid file '{path}' is not valid YAML ({first}); fix the file") from None
-    return from_dict(data, name=path.stem, source=str(path))
+    return from_dict(data, name=name or path.stem, source=str(path))
 
 
 def from_dict(data: Any, name: str, source: str = "") -> Grid:

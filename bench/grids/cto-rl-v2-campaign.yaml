@@ -1,6 +1,6 @@
 # Issue 28, step 4: the campaign. Both v1 tasks x {ppo, cto-rl} x 3 seeds x 10 M env steps, both
 # methods with the same training aids (envs/laikago/aids.py, training envs only; evaluation is
-# seed 000's task: height ~ U[0, 0.4], block x ~ U[0, 10]) and the same tuned PPO preset, so the
+# paper 000's task: height ~ U[0, 0.4], block x ~ U[0, 10]) and the same tuned PPO preset, so the
 # baseline is plain ppo on the same env, aids, hyperparameters and budget. cto-rl: the v2 imitation
 # wrapper with residual actions and the env's default v1 buffer (bench/ctorl/buffers).
 # The ppo cells do not depend on the cto-rl recipe and may run first (`--algos ppo`); the grid

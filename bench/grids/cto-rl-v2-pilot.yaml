@@ -1,7 +1,7 @@
 # Issue 28's pilot gate ("Test first" of step 1): plain PPO with the training aids on the faster
 # LaikagoJumpUp-v1 at 2 M steps, seed 0, must reach non-zero success at >= 0.25 m (the v0 1 M
 # campaign without aids: 3 successes in 480 episodes at 0.25 m). The aids go to the training envs
-# only (train_env_kwargs); periodic and test evaluations run seed 000's task (height ~ U[0, 0.4],
+# only (train_env_kwargs); periodic and test evaluations run paper 000's task (height ~ U[0, 0.4],
 # x ~ U[0, 10]). Aids (envs/laikago/aids.py): truncate 10 steps after the first success, +20 once
 # at success, block distance from 1 m growing 0.5 m per success, 8 adaptive height levels.
 # Then: bench evaluate --runs <out> --sweep height=0:0.4:0.05 --episodes 40

@@ -5,7 +5,7 @@
 # and move away by 2 cm per success of that env instance, so the jumps are learned before the
 # approach (the stop pilot never learned to stop, and started on the spot jumped 1/20 at 0.2 m).
 # Everything else as the stop pilot: imitation v2 + residual + approach stop, the robust CTO v2
-# jump-up buffer (pass3), the other aids, LaikagoJumpUp-v1, seed 0, 2 M steps, seed 000's task at
+# jump-up buffer (pass3), the other aids, LaikagoJumpUp-v1, seed 0, 2 M steps, paper 000's task at
 # evaluation (block x ~ U[0, 10], height ~ U[0, 0.4]). The x curriculum is an env-side aid: a ppo
 # baseline with the same aids is the comparison a campaign would need.
 # Then: bench evaluate --runs <out> --sweep height=0:0.4:0.05 --episodes 40

@@ -3,7 +3,7 @@
 # the policy is paid to arrive the way the CTO v2 references start (standing at the reference's start
 # spot), the hand-over fires only there at rest, and training episodes that run past the spot end.
 # Everything else as the recipe pilot: imitation v2 + residual, the robust CTO v2 jump-up buffer (pass3),
-# the ppo pilot's training aids, LaikagoJumpUp-v1, seed 0, 2 M steps, seed 000's task at evaluation.
+# the ppo pilot's training aids, LaikagoJumpUp-v1, seed 0, 2 M steps, paper 000's task at evaluation.
 # Then: bench evaluate --runs <out> --sweep height=0:0.4:0.05 --episodes 40
 description: pilot, cto-rl (imitation v2 + residual + approach stop, CTO v2 buffer) with training aids on LaikagoJumpUp-v1, seed 0 (issue 28)
 envs: [LaikagoJumpUp-v1]

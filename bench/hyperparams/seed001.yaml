@@ -23,7 +23,7 @@ envs:
       learning_rate: 9.78e-4
       gamma: 0.97857
       tau: 4.88e-2
-      # Not in Table 1: seed 001 does not say which exploration noise TD3 used.  SB3's
+      # Not in Table 1: paper 001 does not say which exploration noise TD3 used.  SB3's
       # class default is none at all (TD3 would explore only through its initial random
       # steps); a reader assumes TD3 as published and as rl-baselines3-zoo runs it on
       # BipedalWalker-v3: Gaussian action noise, std 0.1 of the action range.

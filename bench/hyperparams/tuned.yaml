@@ -289,7 +289,7 @@ envs:
     crossq:
       <<: *crossq_mujoco
       gamma: 0.999
-  # Laikago (seed 000): CTO-RL and its baseline share one PPO setting per env (bench/ctorl,
+  # Laikago (paper 000): CTO-RL and its baseline share one PPO setting per env (bench/ctorl,
   # reports/cto-rl/throughput.md). Legged-robot PPO as in legged_gym / rsl_rl (4 minibatches,
   # 5 epochs, gamma 0.99, lambda 0.95, ELU MLP) scaled to a CPU: 16 envs x 256 steps = 4096 per
   # update; zoo MuJoCo practice for the rest (normalised observations and rewards, lr 3e-4).

@@ -133,7 +133,7 @@ def _env_panels(df, plot_one, ncols: int, fig, colors):
 
 @styled
 def plot_learning_curves(curves, ncols: int = 3, fig=None, colors=None):
-    """All environments, one panel each (seed 002's Figure 3), shared algorithm colours,
+    """All environments, one panel each (paper 002's Figure 3), shared algorithm colours,
     one legend outside the panels."""
     fig = _env_panels(curves, plot_learning_curve, ncols, fig, colors)
     if len(curves):
@@ -263,7 +263,7 @@ def plot_probability_of_improvement(poi, ax=None, colors=None):
 @styled
 def plot_success_by_parameter(success, ax=None, colors=None, title=None, legend=True):
     """One environment: success rate against the task parameter, one line per algorithm,
-    95 % Wilson intervals as error bars (seed 000's Figure 3)."""
+    95 % Wilson intervals as error bars (paper 000's Figure 3)."""
     fig, ax = _new_axes(ax)
     colors = colors or algo_colors(success["algo"])
     for algo, g in success.groupby("algo", sort=True):

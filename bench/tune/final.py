@@ -1,4 +1,4 @@
-"""Seed 001's final test, on several fresh seeds: retrain the best configuration, test it (Table 2).
+"""Paper 001's final test, on several fresh seeds: retrain the best configuration, test it (Table 2).
 
 The best trial's objective is the maximum over the study's trials of a noisy
 score, so it is optimistically biased (best-of-N); retraining the best

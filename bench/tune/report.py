@@ -1,4 +1,4 @@
-"""Study reports: trials table, best file, figures and seed 001's tables.
+"""Study reports: trials table, best file, figures and paper 001's tables.
 
 Three layers, as elsewhere in the suite: tidy tables from a study
 (:func:`trials_frame`), plots that take and return an Axes, and
@@ -21,7 +21,7 @@ from bench.io import atomic_path, atomic_write_csv, atomic_write_text
 from bench.tune.final import FINAL_ATTR, describe_final
 from bench.tune.study import best_trial
 
-# Seed 001's Table 1 rows first, then anything else any study tuned.
+# Paper 001's Table 1 rows first, then anything else any study tuned.
 TABLE1_ROWS = [("learning_rate", "Learning rate (η)"), ("gamma", "Discount factor (γ)"),
                ("gae_lambda", "GAE parameter (λ)"), ("ent_coef", "Entropy coef. (β)"),
                ("tau", "Polyak update (τ)")]
@@ -97,7 +97,7 @@ def fmt(v: Any) -> str:
 
 
 def table1(studies: dict[str, Any]):
-    """Seed 001 Table 1: rows = hyperparameters, one column per algorithm (best trial's values)."""
+    """Paper 001 Table 1: rows = hyperparameters, one column per algorithm (best trial's values)."""
     import pandas as pd
 
     cols: dict[str, dict[str, Any]] = {}
@@ -183,7 +183,7 @@ def plot_history(df, ax=None, title: str = "optimisation history"):
 
 
 def plot_contour(study, x: str = "learning_rate", y: str = "gamma", ax=None):
-    """Seed 001 Figures 2-5: objective over (x, y), Optuna's contour (log axes where sampled so)."""
+    """Paper 001 Figures 2-5: objective over (x, y), Optuna's contour (log axes where sampled so)."""
     import optuna
 
     from optuna.trial import TrialState
@@ -310,7 +310,7 @@ def _write_summary(study, df, imp, path: Path, evaluator: str = "fANOVA") -> Pat
 
 
 def test_table(studies: dict[str, Any]):
-    """Seed 001's Table 2 on several seeds: one row per fresh retrained seed (its mean test return),
+    """Paper 001's Table 2 on several seeds: one row per fresh retrained seed (its mean test return),
     then their mean and sample std (ddof=1), and the best trial's tuning objective beside them."""
     import pandas as pd
 

@@ -1,10 +1,10 @@
 """Optional training aids of the Laikago envs (issue 28), all off by default.
 
 Each aid is a constructor argument of :class:`~envs.laikago.env.LaikagoEnv` and a
-documented deviation from seed 000, meant for the *training* envs only: bench passes
+documented deviation from paper 000, meant for the *training* envs only: bench passes
 them through the ``train_env_kwargs`` hyperparameter, which only the training envs
 receive (the evaluation envs of ``bench train`` and ``bench evaluate`` are built
-without them, so every method is scored on seed 000's task).
+without them, so every method is scored on paper 000's task).
 
 * ``success_end_steps`` (int >= 0): the episode is *truncated* (not terminated: the
   value after it is bootstrapped, so ending is no penalty) that many control steps

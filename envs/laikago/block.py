@@ -47,7 +47,7 @@ def apply_block(model: mujoco.MjModel, task: Task) -> None:
 
 
 def block_sensor(trunk_x: float, task: Task) -> np.ndarray:
-    """Seed 000's block sensor: [visible, height, width, distance].
+    """Paper 000's block sensor: [visible, height, width, distance].
 
     ``distance`` = block near face minus trunk x. The block is sensed while
     it is at most SENSING_RANGE ahead and the trunk has not passed its far

@@ -33,7 +33,7 @@ from envs.laikago.terms import step_terms_one
 class LaikagoEnv(MujocoEnv, utils.EzPickle):
     r"""
     ## Description
-    Seed 000 (CTO-RL) Laikago tasks. A 25.4 kg Laikago quadruped (our MJCF
+    Paper 000 (CTO-RL) Laikago tasks. A 25.4 kg Laikago quadruped (our MJCF
     from Unitree's description, laikago-facts.md section 1.4/1.5) starts
     standing at x = 0 and must get past a block that spans the lane. The
     block's near face is at world x = 0.5 + ``x`` m; its height is
@@ -108,7 +108,7 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
       a few mm more); about 2x the env steps per second. v0's CTO buffers do not
       replay on v1 (open-loop jumps are dt-sensitive): v1 has its own.
 
-    ## Training aids (deviations from seed 000, all off by default; envs.laikago.aids)
+    ## Training aids (deviations from paper 000, all off by default; envs.laikago.aids)
     ``success_end_steps`` (truncate N steps after the first success),
     ``success_bonus`` (once, at the first success), ``x_curriculum`` ([x0, dx]:
     block x ~ U[0, x_max], x_max from x0 growing by dx per successful episode),

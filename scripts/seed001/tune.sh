@@ -1,6 +1,6 @@
 #!/bin/sh
-# Seed 001's TPE studies (issue 13): one study per algorithm on BipedalWalker-v3 over exactly the
-# hyperparameters seed 001 tuned (packaged spaces studies/seed001_<algo>.yaml: learning rate,
+# Paper 001's TPE studies (issue 13): one study per algorithm on BipedalWalker-v3 over exactly the
+# hyperparameters paper 001 tuned (packaged spaces studies/seed001_<algo>.yaml: learning rate,
 # discount, GAE lambda, entropy coefficient, Polyak tau), on top of preset seed001 (its Table 1 for
 # everything the space does not sample), 2 tuning seeds per trial (0, 1), 20 trials, median pruning,
 # 2 workers. Each study's best configuration is then retrained on the 3 fresh seeds 2-4 at the full
@@ -24,12 +24,12 @@ for algo in $ALGOS; do
   case $algo in
     ppo|a2c) budget="--timesteps 100000 --eval-freq 20000 --final-timesteps 1000000" ;;
     sac|td3) budget="--timesteps 30000 --eval-freq 6000 --final-timesteps 300000" ;;
-    *) echo "error: unknown algorithm '$algo' (seed 001 tunes ppo, a2c, sac, td3)" >&2; exit 2 ;;
+    *) echo "error: unknown algorithm '$algo' (paper 001 tunes ppo, a2c, sac, td3)" >&2; exit 2 ;;
   esac
   # shellcheck disable=SC2086 # $budget is a list of flags
   python -m bench tune --algo "$algo" --env BipedalWalker-v3 --space "seed001_$algo" --preset seed001 \
     --seeds-per-trial 2 --trials 20 --workers 2 $budget --final-test --final-seeds 3 \
     --storage "$STORE" --out "$OUT" --report-dir "$REPORT"
 done
-# seed 001's Tables 1 (optimal hyperparameters) and 2 (test rewards of the retrained best) from the storage
+# paper 001's Tables 1 (optimal hyperparameters) and 2 (test rewards of the retrained best) from the storage
 python -m bench tune --tables --env BipedalWalker-v3 --storage "$STORE" --out "$REPORT/tables"

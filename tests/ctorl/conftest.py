@@ -24,5 +24,5 @@ def make_wrapped():
 
 @pytest.fixture
 def make_v1(make_wrapped):
-    """make_v1(...): make_wrapped with the v1 wrapper (the seed-000 campaign's, bench.ctorl.imitation)."""
+    """make_v1(...): make_wrapped with the v1 wrapper (the paper 000 campaign's, bench.ctorl.imitation)."""
     return lambda *a, **hp: make_wrapped(*a, **{"imitation": "v1", **hp})

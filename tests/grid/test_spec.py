@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from bench.cli import main
-from bench.errors import UserError
-from bench.grid.spec import budget_note, load_grid, shipped_grids
+from bench.errors import BenchWarning, UserError
+from bench.grid.spec import ALIASES, budget_note, load_grid, shipped_grids
 
 
 def _write(tmp_path, text):
@@ -16,22 +16,22 @@ def _write(tmp_path, text):
 
 
 def test_shipped_grids_and_their_budgets():
-    assert {"main", "smoke", "seed000", "seed001", "seed002"} <= set(shipped_grids())
+    assert {"main", "smoke", "paper-cto-rl", "paper-tpe", "paper-pg"} <= set(shipped_grids())
     main_ = load_grid("main")
     assert main_.envs == ("Hopper-v5",) and main_.algos == ("vpg", "trpo", "ppo", "a2c", "sac", "td3")
     assert main_.seeds == (0, 1) and main_.timesteps == 20_000 and main_.smoke_budget
     assert len(main_.specs("x")) == 12
-    s1 = load_grid("seed001")
+    s1 = load_grid("paper-tpe")
     assert s1.preset == "seed001" and len(s1.seeds) >= 3 and s1.envs == ("BipedalWalker-v3",)
     for algo in ("ppo", "a2c"):
         assert s1.budget("BipedalWalker-v3", algo) >= 1_000_000
     for algo in ("sac", "td3"):
         assert s1.budget("BipedalWalker-v3", algo) >= 300_000
-    s2 = load_grid("seed002")
+    s2 = load_grid("paper-pg")
     assert s2.preset == "seed002" and len(s2.seeds) >= 5 and set(s2.algos) == {"vpg", "trpo", "ppo"}
     assert all(s2.budget(e, a) >= 300_000 for e in s2.envs for a in s2.algos)
     try:
-        s0 = load_grid("seed000")
+        s0 = load_grid("paper-cto-rl")
     except UserError as exc:  # cto-rl not registered in this checkout: a one-line error naming it
         assert "cto-rl" in str(exc) and "\n" not in str(exc)
     else:
@@ -84,7 +84,29 @@ def test_bad_grid_files_are_one_line_errors(tmp_path, capsys, text, message):
 def test_unknown_grid_name_lists_the_closest(capsys, tmp_path):
     assert main(["grid", "--grid", "seed02", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "unknown grid 'seed02': did you mean seed002" in err and err.count("\n") == 1
+    assert "unknown grid 'seed02': did you mean paper-pg" in err and err.count("\n") == 1  # an old name's match
+
+
+@pytest.mark.parametrize("name", shipped_grids())
+def test_every_shipped_grid_loads_under_its_name_and_none_is_named_like_a_seed(name):
+    grid = load_grid(name)
+    assert grid.name == name and grid.envs and grid.algos and grid.total_steps() > 0
+    assert name not in ALIASES and not name.startswith("seed")
+
+
+@pytest.mark.parametrize("old, new", sorted(ALIASES.items()))
+def test_an_old_grid_name_loads_the_renamed_file_with_one_warning_line(old, new, tmp_path, capsys):
+    with pytest.warns(BenchWarning, match=f"^grid {old} is deprecated; use {new}$"):
+        grid = load_grid(old)
+    # the same grid, under its old name (its default --out folder and table captions as before)
+    assert grid.name == old and grid.source == load_grid(new).source
+    assert grid.to_dict() == {**load_grid(new).to_dict(), "name": old}
+    assert main(["grid", "--grid", old, "--status", "--out", str(tmp_path / "g")]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == [f"warning: grid {old} is deprecated; use {new}"]
+    assert captured.out.startswith(f"grid {old} in ") and not (tmp_path / "g").exists()
+    assert main(["grid", "--grid", new, "--status", "--out", str(tmp_path / "g")]) == 0
+    assert capsys.readouterr().err == ""  # the new name: no warning
 
 
 def test_non_positive_budget_flag(capsys, tmp_path):

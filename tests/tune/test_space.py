@@ -27,7 +27,7 @@ def _env_for(algo: str) -> str:
 @pytest.mark.parametrize("algo", list(ALGOS))
 def test_default_space_covers_seed001_and_validates(algo):
     space = load_space(algo)
-    if algo in SEED001:  # seed 001's algorithms: its parameters and the network
+    if algo in SEED001:  # paper 001's algorithms: its parameters and the network
         assert SEED001[algo] | {"net_arch"} <= set(space.params)
     assert space.params["learning_rate"].log is True
     # every sampled point is a valid set of hyperparameters for the algo
@@ -112,7 +112,7 @@ def test_missing_space_file(tmp_path):
 
 @pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3"])
 def test_seed001_spaces_by_name_are_exactly_seed001s_parameters_and_hold_its_optimum(algo):
-    """--space seed001_<algo>: only the hyperparameters seed 001 tuned, with its Table 1 optimum inside."""
+    """--space seed001_<algo>: only the hyperparameters paper 001 tuned, with its Table 1 optimum inside."""
     from pathlib import Path
 
     space = load_space(algo, Path(f"seed001_{algo}"))

@@ -1,0 +1,13 @@
+# Paper 001 (TPE on BipedalWalker; formerly grid seed001): PPO, A2C, SAC, TD3 on BipedalWalker-v3 with
+# the paper's Table 1 (preset seed001: preset names are unchanged).
+# Budgets from issue 13: on-policy >= 1M steps, off-policy >= 300k steps, >= 3 seeds.
+description: paper 001, TPE on BipedalWalker (PPO, A2C, SAC, TD3 on BipedalWalker-v3, Table 1 hyperparameters)
+envs: [BipedalWalker-v3]
+algos: [ppo, a2c, sac, td3]
+seeds: 0-2
+timesteps: 1000000
+budgets:
+  BipedalWalker-v3/sac: 300000
+  BipedalWalker-v3/td3: 300000
+preset: seed001
+test_episodes: 10
