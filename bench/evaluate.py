@@ -308,7 +308,7 @@ def _evaluate_locked(run_dirs, episodes, out, swept, seed_base, sweep_skips, env
             bar.finish(_describe(res), failed=bool(res["reason"]))
 
         with _one_torch_thread(here=workers == 1):  # Ctrl-C, SIGTERM: the runner stops its workers
-            run_jobs(jobs, workers, done, on_start=started, in_process=True)
+            run_jobs(jobs, workers, done, on_start=started, in_process=True, reuse=True)  # a worker: run after run
 
     rows = [r for res in results for r in res["rows"]]
     skipped = [(res["run_dir"], res["reason"]) for res in results if res["reason"]]

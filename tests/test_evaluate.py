@@ -373,7 +373,7 @@ def test_a_full_disk_while_evaluating_stops_in_one_line_and_keeps_the_tables(toy
     assert main(args) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
 
-    monkeypatch.setattr("bench.evaluate.EVALUATE_JOB", "eval_workers:on_full_disk")  # tests/eval_workers.py
+    monkeypatch.setattr("bench.evaluate.EVALUATE_JOB", "worker_targets:on_full_disk")  # tests/worker_targets.py
     capsys.readouterr()
     assert main([*args, "--workers", str(workers)]) == 1
     err = capsys.readouterr().err.strip().splitlines()

@@ -67,7 +67,7 @@ def test_a_killed_worker_skips_only_its_own_run(tmp_path, monkeypatch, capsys):
     for seed in (0, 1, 2):
         train(RunSpec(env="ToyTarget-v0", algo="ppo", seed=seed, timesteps=64, out=root,
                       overrides={"n_steps": 64, "net_arch": [8]}, eval_freq=0, progress=False))
-    monkeypatch.setattr("bench.evaluate.EVALUATE_JOB", "eval_workers:dies_on_ppo_seed1")  # tests/eval_workers.py
+    monkeypatch.setattr("bench.evaluate.EVALUATE_JOB", "worker_targets:dies_on_ppo_seed1")  # tests/worker_targets.py
     out = tmp_path / "ev"
     assert main(["evaluate", "--runs", str(root), "--episodes", "2", "--report-dir", str(out), "--workers", "2",
                  "--quiet"]) == 0
@@ -89,21 +89,21 @@ def _sigint(pid) -> str:
             else "default")
 
 
-def _two_workers(pid, state):
+def _two_workers(pid):
     workers = _workers_of(pid)
     try:
-        return workers if len(workers) == 2 and all(_sigint(w) == state for w in workers) else None
+        return workers if len(workers) == 2 and all(_sigint(w) == "caught" for w in workers) else None
     except (OSError, KeyError):  # one ended meanwhile
         return None
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize("how, when", [("ctrl-c", "starting"), ("ctrl-c", "evaluating"), ("sigterm", "evaluating")])
-def test_an_interrupted_evaluation_stops_its_workers_and_keeps_the_previous_tables(runs, tmp_path, how, when):
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_an_interrupted_evaluation_stops_its_workers_and_keeps_the_previous_tables(runs, tmp_path, how):
     """Ctrl-C in a terminal reaches the whole process group, SIGTERM (kill, timeout) only the driver;
     either way one line, the driver's exit status, no worker left, the previous tables untouched.
-    A worker still importing ignores SIGINT (no traceback from it); one evaluating has its handler."""
+    (Before: tracebacks of the pool's workers; a worker still starting: tests/test_procs.py.)"""
     out = tmp_path / "ev"
     assert main(["evaluate", "--runs", str(runs), "--episodes", "1", "--report-dir", str(out), "--quiet"]) == 0
     before = _table_files(out)
@@ -113,8 +113,7 @@ def test_an_interrupted_evaluation_stops_its_workers_and_keeps_the_previous_tabl
                             start_new_session=True)
     workers = []
     try:
-        state = "ignored" if when == "starting" else "caught"
-        workers = wait_for(lambda: _two_workers(proc.pid, state), 120, f"two evaluation workers, SIGINT {state}")
+        workers = wait_for(lambda: _two_workers(proc.pid), 120, "two evaluation workers with their SIGINT handler")
         if how == "ctrl-c":
             os.killpg(proc.pid, signal.SIGINT)
         else:

@@ -31,6 +31,11 @@ def test_list_grids_shows_every_shipped_grid_with_its_size(capsys):
     smoke = next(ln for ln in out.splitlines() if ln.split()[:1] == ["smoke"])
     assert re.search(r"\b4 cells\s+1,536 steps", smoke)  # 1 env x 2 algos x 2 seeds; 2 x 512 + 2 x 256
     assert "envs Pendulum-v1; algos ppo, sac; seeds 2" in out
+    # one column for the counts however long the names (cto-rl-v2-spotstart-pilot), and the old names
+    grid_lines = [ln for ln in out.splitlines() if ln.split()[:1] and ln.split()[0] in shipped_grids()]
+    assert len(grid_lines) == len(shipped_grids()) and len({ln.index(" cells ") for ln in grid_lines}) == 1
+    assert out.splitlines()[-1] == ("Old names, still accepted (deprecated): seed000 = paper-cto-rl, "
+                                    "seed001 = paper-tpe, seed002 = paper-pg")
 
 
 def test_list_spaces_names_the_algorithms_using_each(capsys):

@@ -1,7 +1,8 @@
-"""Evaluation worker targets for tests that run ``bench evaluate --workers`` in real processes
-(:func:`bench.procs.run_jobs` starts each in a fresh interpreter, where no monkeypatch reaches):
-set ``bench.evaluate.EVALUATE_JOB`` to ``"eval_workers:<name>"``.  Each registers the toy envs,
-then runs the real :func:`bench.evaluate._evaluate_one` with one fault."""
+"""Task targets for tests that run the suite's worker processes for real (:mod:`bench.procs`
+starts each in a fresh interpreter, where no monkeypatch reaches): ``"worker_targets:<name>"``.
+
+The evaluation ones (set ``bench.evaluate.EVALUATE_JOB`` to them) register the toy envs, then run
+the real :func:`bench.evaluate._evaluate_one` with one fault."""
 
 from __future__ import annotations
 
@@ -35,3 +36,16 @@ def dies_on_ppo_seed1(*args):
     if args[-1].endswith("ppo/seed1"):
         os.kill(os.getpid(), signal.SIGKILL)
     return E._evaluate_one(*args)
+
+
+def pid_or_die(die: bool) -> int:
+    """This worker's PID, or a SIGKILL of this worker."""
+    if die:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return os.getpid()
+
+
+def report_sigint(conn) -> None:
+    """Send how this fresh process found SIGINT (a ``multiprocessing`` target: nothing ran before)."""
+    conn.send(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
+    conn.close()
