@@ -37,7 +37,7 @@ __all__ = ["Job", "run_jobs", "death_reason", "THREAD_VARS"]
 
 @dataclass
 class Job:
-    """``target`` (``"module:function"``) called with ``args`` in a fresh process."""
+    """``target`` (``"module:function"``) called with ``args`` in a worker process."""
 
     key: Any
     target: str
@@ -187,19 +187,16 @@ def run_jobs(jobs: list[Job], workers: int, on_done: OnDone,
             busy = [w for w in pool if w.job is not None and not w.silent]
             ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in pool], timeout=tick)
             for w in [w for w in busy if w.conn in ready]:
-                try:
-                    finished(w, *_result(w.conn.recv()))
-                except (EOFError, OSError):
-                    w.silent = True
+                message = _receive(w)
+                if message is not None:
+                    finished(w, message[0] == "ok", message[1])
             for w in [w for w in pool if w.proc.sentinel in ready]:
                 pool.remove(w)
                 w.proc.join()
-                if w.job is not None and not w.silent and w.conn.poll():  # its result came with its end
-                    try:
-                        finished(w, *_result(w.conn.recv()))
-                    except (EOFError, OSError):
-                        pass
-                if w.job is not None:
+                message = _receive(w) if w.job is not None and not w.silent and w.conn.poll() else None
+                if message is not None:  # its result came with its end
+                    finished(w, message[0] == "ok", message[1])
+                elif w.job is not None:
                     finished(w, False, death_reason(w.proc.exitcode))
                 w.conn.close()
             if on_tick:
@@ -215,5 +212,10 @@ def run_jobs(jobs: list[Job], workers: int, on_done: OnDone,
         stop_processes([w.proc for w in pool])
 
 
-def _result(message) -> tuple[bool, Any]:
-    return message[0] == "ok", message[1]
+def _receive(w: _Worker):
+    """The worker's ``(status, payload)``, or None when its pipe closed without one (``silent``)."""
+    try:
+        return w.conn.recv()
+    except (EOFError, OSError):
+        w.silent = True
+        return None
