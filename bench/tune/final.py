@@ -1,4 +1,4 @@
-"""Seed 001's final test, on several fresh seeds: retrain the best configuration, test it (Table 2).
+"""Paper 001's final test, on several fresh seeds: retrain the best configuration, test it (Table 2).
 
 The best trial's objective is the maximum over the study's trials of a noisy
 score, so it is optimistically biased (best-of-N); retraining the best
@@ -84,9 +84,9 @@ def final_seed(spec: RunSpec, run_dir: str, extra: dict[str, Any], episodes: int
 
 
 def final_jobs(study, best_file: Path, out: Path, timesteps: int, seeds: list[int], episodes: int) -> list:
-    """One :class:`bench.grid.pool.Job` per seed, running :func:`final_seed` (resume or retrain, as
+    """One :class:`bench.procs.Job` per seed, running :func:`final_seed` (resume or retrain, as
     :func:`_reusable` decides from the folder's manifest)."""
-    from bench.grid.pool import Job
+    from bench.procs import Job
     from bench.tune.study import study_backend
 
     a = study.user_attrs
@@ -123,7 +123,7 @@ def final_test(study, best_file: Path, out: Path, timesteps: int, seeds: list[in
     import pandas as pd
 
     from bench.errors import UserError
-    from bench.grid.pool import run_jobs
+    from bench.procs import run_jobs
     from bench.grid.state import TEST_EPISODES
 
     a = study.user_attrs
