@@ -1,4 +1,4 @@
-# The CTO-RL campaign (issue 9, seed 000's method on the v0 tasks): both Laikago tasks x {cto-rl, ppo}
+# The CTO-RL campaign (issue 9, paper 000's method on the v0 tasks): both Laikago tasks x {cto-rl, ppo}
 # x seeds 0-2 at 1 M env steps per run, periodic evaluation every 100 000 steps, 10 test episodes per
 # final model. Reproduces the committed results/cto-rl/campaign/ (its grid.json records grid seed000
 # with --timesteps 1000000 --eval-freq 100000: these cells) and its tables reports/cto-rl/campaign/.

@@ -7,7 +7,7 @@
 # Everything else as the stop pilot: imitation v2 + residual + approach stop, the robust CTO v2 jump-up
 # buffer (pass3), the aids without the distance curriculum (reset_x overrides it), LaikagoJumpUp-v1,
 # seed 0, 2 M steps. Read it with `python -m bench.ctorl.tracking --x 0` (from the spot) per height;
-# the sweep on seed 000's task (block x ~ U[0, 10]) is expected to fail beyond x = 0.
+# the sweep on paper 000's task (block x ~ U[0, 10]) is expected to fail beyond x = 0.
 description: pilot, cto-rl (imitation v2 + residual + approach stop, CTO v2 buffer) trained only from the reference's start spot, LaikagoJumpUp-v1, seed 0 (issue 28)
 envs: [LaikagoJumpUp-v1]
 algos: [cto-rl]
