@@ -179,7 +179,7 @@ def _errors_naming_flags() -> list[str]:
             if not (isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) and node.exc.args):
                 continue
             name = getattr(node.exc.func, "id", getattr(node.exc.func, "attr", ""))
-            if name not in ("UserError", "ValueError", "CommandFailed") or id(node) in in_main:
+            if name not in ("UserError", "ValueError", "CommandFailed", "Refusal") or id(node) in in_main:
                 continue
             message = re.sub(r"`[^`]*`", "", ast.get_source_segment(src, node.exc.args[0]))
             if FLAG.search(message):

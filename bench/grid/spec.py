@@ -1,7 +1,8 @@
 """Grids as data: a YAML file names envs, algos, seeds, budgets, preset, overrides, eval settings.
 
 Shipped grids live in ``bench/grids/<name>.yaml`` and are addressed by name
-(``bench grid --grid seed002``); any other YAML file is addressed by its path.
+(``bench grid --grid paper-pg``); any other YAML file is addressed by its path.  The grids of the
+three papers are named by their content (:data:`ALIASES` keeps their old names working).
 A grid is validated against the registries when it is loaded, so an unknown
 algorithm, env or key is one line before anything runs.
 
@@ -22,25 +23,38 @@ Keys (all but ``envs``, ``algos``, ``timesteps`` optional)::
     eval: {freq: 10000, episodes: 5}   # periodic evaluation (default per env)
     test_episodes: 10          # test episodes per final model
     smoke_budget: false        # true: tables say this is a smoke budget, not a benchmark result
+    variants:                  # named variants, each run on its own with --variant NAME (own --out)
+      rsi: {overrides: {rsi: true}}       # a variant's keys replace the grid's (any key above)
+      ppo: {algos: [ppo]}
+
+A grid with ``variants`` is an ablation: every variant is the same algorithm with other settings,
+and ``bench grid`` compares algorithms, so each variant is a grid of its own (``Grid.variant``,
+named ``<grid>/<variant>``) in its own folder; the grid itself runs only through a variant.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from bench.errors import UserError
+from bench.errors import BenchWarning, UserError
 from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
 KEYS = {"description", "envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides",
-        "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget"}
+        "algo_overrides", "smoke_overrides", "eval", "test_episodes", "smoke_budget", "variants"}
 EVAL_KEYS = {"freq", "episodes"}
+ALIASES = {"seed000": "paper-cto-rl", "seed001": "paper-tpe", "seed002": "paper-pg"}
+"""Old names of shipped grids -> their files' names now (issue 29: the papers' numbers read like
+random seeds, as in ``results/seed001-tuned/.../seed1/``).  An old name still loads, with one ``warning:`` line, and the grid
+keeps that old name: its default ``--out`` folder and its tables' captions ("Budget of grid
+seed001") are those of before, so committed outputs regenerate byte for byte."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +76,17 @@ class Grid:
     description: str = ""
     source: str = ""
     backend: str = "sb3"
+    variants: dict[str, dict[str, Any]] = field(default_factory=dict)  # name -> the variant's grid data
+
+    def variant(self, name: str) -> "Grid":
+        """The grid of variant ``name``: the file's keys with the variant's replacing them."""
+        if name not in self.variants:
+            have = f"use one of {', '.join(self.variants)}" if self.variants else "it has none"
+            raise UserError(f"grid '{self.source or self.name}' has no variant '{name}'; {have}")
+        try:
+            return from_dict(self.variants[name], name=f"{self.name}/{name}", source=self.source)
+        except UserError as exc:
+            raise UserError(f"variant '{name}': {exc}") from None
 
     def budget(self, env: str, algo: str) -> int:
         return int(self.budgets.get(f"{env}/{algo}", self.budgets.get(env, self.timesteps)))
@@ -113,10 +138,15 @@ def load_grid(name_or_path: str | Path) -> Grid:
     """A shipped grid by name, or a grid YAML file by path; validated against the registries."""
     text = str(name_or_path)
     path = Path(text)
+    name = None
     if not (path.suffix in (".yaml", ".yml") or path.is_file() or "/" in text):
-        path = GRID_DIR / f"{text}.yaml"
+        if text in ALIASES:
+            warnings.warn(f"grid {text} is deprecated; use {ALIASES[text]}", BenchWarning, stacklevel=2)
+            name = text
+        path = GRID_DIR / f"{ALIASES.get(text, text)}.yaml"
         if not path.is_file():
-            close = difflib.get_close_matches(text, shipped_grids(), n=3, cutoff=0.3)
+            close = difflib.get_close_matches(text, [*shipped_grids(), *ALIASES], n=3, cutoff=0.3)
+            close = list(dict.fromkeys(ALIASES.get(c, c) for c in close))  # an old name's match: its new name
             hint = f"did you mean {', '.join(close)}? " if close else ""
             raise UserError(f"unknown grid '{text}': {hint}use one of {', '.join(shipped_grids())} "
                             f"or the path of a grid YAML file")
@@ -131,7 +161,7 @@ def load_grid(name_or_path: str | Path) -> Grid:
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"grid file '{path}' is not valid YAML ({first}); fix the file") from None
-    return from_dict(data, name=path.stem, source=str(path))
+    return from_dict(data, name=name or path.stem, source=str(path))
 
 
 def from_dict(data: Any, name: str, source: str = "") -> Grid:
@@ -146,6 +176,7 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
     for key in ("envs", "algos", "timesteps"):
         if key not in data:
             raise UserError(f"{where} has no '{key}'; add it (see bench/grids/main.yaml)")
+    variants = _variants(data, where)
     ev = data.get("eval") or {}
     if not isinstance(ev, dict) or set(ev) - EVAL_KEYS:
         raise UserError(f"'eval' in {where} must be a mapping with keys freq, episodes; fix the file")
@@ -159,8 +190,22 @@ def from_dict(data: Any, name: str, source: str = "") -> Grid:
                 eval_freq=ev.get("freq"), eval_episodes=ev.get("episodes"),
                 test_episodes=data.get("test_episodes", 10), smoke_budget=bool(data.get("smoke_budget", False)),
                 description=str(data.get("description") or ""), source=source,
-                backend=str(data.get("backend") or "sb3"))
+                backend=str(data.get("backend") or "sb3"), variants=variants)
+    for v in variants:  # each variant checked when the file loads: a bad one is one line before anything runs
+        grid.variant(v)
     return validate(grid)
+
+
+def _variants(data: dict, where: str) -> dict[str, dict[str, Any]]:
+    """``variants``: name -> the grid's data with the variant's keys replacing the grid's."""
+    raw = data.get("variants") or {}
+    if not isinstance(raw, dict) or not all(isinstance(v, dict) for v in raw.values()):
+        raise UserError(f"'variants' in {where} must map each variant's name to a mapping of grid keys; fix the file")
+    base = {k: v for k, v in data.items() if k != "variants"}
+    for name, keys in raw.items():
+        if "variants" in keys:
+            raise UserError(f"variant '{name}' in {where} has its own 'variants'; variants do not nest")
+    return {str(name): {**base, **keys} for name, keys in raw.items()}
 
 
 def validate(grid: Grid) -> Grid:
