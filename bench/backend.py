@@ -26,11 +26,11 @@ import sys
 from importlib import metadata
 from typing import Any
 
+from bench.config import BACKENDS
 from bench.errors import UserError
 from bench.registry import ALGOS, AlgoEntry
 from bench.runfolder import DEFAULT_BACKEND, manifest_backend  # noqa: F401 - public here too (the manifest's field)
 
-BACKENDS = ("sb3", "sbx")
 # the packages a backend's manifest records beside provenance.PACKAGES (SB3's are there already)
 BACKEND_PACKAGES = {"sb3": (), "sbx": ("sbx-rl", "jax", "jaxlib", "flax", "optax")}
 ONE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
@@ -53,13 +53,6 @@ __all__ = ["BACKENDS", "DEFAULT_BACKEND", "check_backend", "check_hyperparams", 
            "manifest_backend", "manifest_class", "model_class", "model_kwargs", "versions"]
 
 
-def add_argument(parser, default: str | None = DEFAULT_BACKEND) -> None:
-    """``--backend`` on ``bench train`` and ``bench grid`` (there None: the grid's own)."""
-    parser.add_argument("--backend", choices=BACKENDS, default=default,
-                        help="implementation: sb3 (default: the registry's SB3 / sb3-contrib class) or sbx (SBX, "
-                             "SB3 in JAX: sac, td3, tqc, crossq; needs `pip install sbx-rl`)")
-
-
 def check_backend(backend: str, algo: AlgoEntry | None = None) -> None:
     """Raise :class:`UserError` for an unknown backend, a missing package, or an algorithm the
     backend does not implement."""
@@ -71,8 +64,8 @@ def check_backend(backend: str, algo: AlgoEntry | None = None) -> None:
         import importlib.util
 
         if importlib.util.find_spec("sbx") is None:
-            raise UserError("--backend sbx needs the sbx-rl package (SB3 in JAX); install it with "
-                            "`pip install sbx-rl` (or `pip install -e .[sbx]`)")
+            raise UserError("backend sbx needs the sbx-rl package (SB3 in JAX); install it with "
+                            "`pip install sbx-rl` (or `pip install -e .[sbx]`)", settings=["backend"])
 
 
 def class_path(algo: AlgoEntry, backend: str) -> str:
@@ -82,7 +75,8 @@ def class_path(algo: AlgoEntry, backend: str) -> str:
     if backend not in algo.backends:
         having = [a.name for a in ALGOS.values() if backend in a.backends]
         raise UserError(f"algorithm '{algo.name}' has no {backend} implementation ({backend} backs "
-                        f"{', '.join(having)}); use --backend {DEFAULT_BACKEND} or one of those algorithms")
+                        f"{', '.join(having)}); use backend {DEFAULT_BACKEND} or one of those algorithms",
+                        settings=["backend"])
     return algo.backends[backend]
 
 
@@ -143,11 +137,11 @@ def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
         if key in suite or key in takes or key not in schema or (value == schema[key][1] and key not in varied):
             continue
         raise UserError(f"hyperparameter '{key}' ({value!r}, from {where.get(key, 'the spec')}) is not taken by "
-                        f"{name}; remove it or train with --backend {DEFAULT_BACKEND}")
+                        f"{name}; remove it or train with backend {DEFAULT_BACKEND}", settings=["backend"])
     aliases = getattr(cls, "policy_aliases", {})
     if hp.get("policy") not in aliases:
         raise UserError(f"policy '{hp.get('policy')}' is not one of {name}'s ({', '.join(aliases)}); set "
-                        f"policy to one of those or train with --backend {DEFAULT_BACKEND}")
+                        f"policy to one of those or train with backend {DEFAULT_BACKEND}", settings=["backend"])
     policy_takes = _init_params(aliases[hp["policy"]])
     extra = hp.get("policy_kwargs_extra") or {}
     asked = [k for k in _POLICY_KEYS if hp.get(k) is not None] + list(extra)
@@ -156,13 +150,13 @@ def check_hyperparams(algo: AlgoEntry, hp: dict[str, Any], backend: str,
         if fixed is not None and key not in policy_takes and extra.get(key) != fixed:
             raise UserError(f"policy kwarg '{key}' ({extra.get(key)!r}, from "
                             f"{where.get('policy_kwargs_extra', 'the spec')}) has no counterpart in {name}, which "
-                            f"fixes it at {fixed!r}; set it to {fixed!r}, remove it, or train with --backend "
-                            f"{DEFAULT_BACKEND}")
+                            f"fixes it at {fixed!r}; set it to {fixed!r}, remove it, or train with backend "
+                            f"{DEFAULT_BACKEND}", settings=["backend"])
         if key not in policy_takes and key not in _SBX_FIXED_POLICY_KWARGS and not (
                 key in SBX_POLICY_TRANSLATIONS and SBX_POLICY_TRANSLATIONS[key][0] <= policy_takes):
             raise UserError(f"policy kwarg '{key}' (from {where.get(key, where.get('policy_kwargs_extra', 'the spec'))}) "
                             f"is not taken by {name}'s {aliases[hp['policy']].__name__}; remove it or train with "
-                            f"--backend {DEFAULT_BACKEND}")
+                            f"backend {DEFAULT_BACKEND}", settings=["backend"])
 
 
 def model_kwargs(algo: AlgoEntry, hp: dict[str, Any], backend: str, action_dim: int | None = None) -> dict[str, Any]:

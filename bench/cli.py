@@ -18,7 +18,7 @@ import sys
 import warnings
 
 from bench import __version__
-from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line
+from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line, parser_flags
 from bench.signals import terminate_as_interrupt
 
 COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion", "export")
@@ -90,7 +90,7 @@ def _run(argv: list[str] | None) -> int:
         check_budgets(args)
         return int(args.func(args) or 0)
     except (UserError, CommandFailed) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {exc.shown(parser_flags(parser.commands[args.command]))}", file=sys.stderr)
         return exc.exit_status
     except OSError as exc:
         line = disk_error_line(exc)

@@ -187,11 +187,13 @@ def hub_card(manifest: dict[str, Any], results: dict[str, Any], algo: str, clip:
 def _check_out(out: Path, run_dir: Path, force: bool) -> None:
     run, target = run_dir.resolve(), out.resolve()
     if target == run or target in run.parents:
-        raise UserError(f"--out '{out}' holds the run folder '{run_dir}'; export into another folder")
+        raise UserError(f"out '{out}' holds the run folder '{run_dir}'; export into another folder", settings=["out"])
     if out.exists() and not out.is_dir():
-        raise UserError(f"--out '{out}' is a file, not a folder; pass a folder for the Hub repository")
+        raise UserError(f"out '{out}' is a file, not a folder; pass a folder for the Hub repository",
+                        settings=["out"])
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise UserError(f"--out '{out}' exists and is not empty; pass --force to replace it, or another --out")
+        raise UserError(f"out '{out}' exists and is not empty; pass force to replace it, or another out",
+                        settings=["out", "force"])
 
 
 def _write(stage: Path, run_dir: Path, manifest: dict[str, Any], algo: str, results: dict[str, Any],

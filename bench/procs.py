@@ -146,7 +146,7 @@ def run_jobs(jobs: list[Job], workers: int, on_done: OnDone,
     from multiprocessing.connection import wait
 
     if workers < 1:
-        raise UserError(f"--workers must be >= 1, got {workers}")
+        raise UserError(f"workers must be >= 1, got {workers}", settings=["workers"])
     if in_process and workers == 1:
         _run_here(jobs, on_done, on_start)
         return

@@ -73,8 +73,8 @@ class Refusal(UserError):
     """A run :meth:`RunFolder.decide` will not continue; ``unfinished``: the run never finished and
     cannot be continued (what ``restart="unfinished"`` starts again)."""
 
-    def __init__(self, message: str, unfinished: bool = False):
-        super().__init__(message)
+    def __init__(self, message: str, unfinished: bool = False, settings: tuple[str, ...] | list[str] = ()):
+        super().__init__(message, settings=settings)
         self.unfinished = unfinished
 
 
@@ -208,8 +208,8 @@ class RunFolder:
 
     # ------------------------------------------------------------------ exists / resume / force
     def exists_error(self) -> UserError:
-        """The one message for a run folder that exists without --resume/--force: it says what
-        each of the two flags would do with this folder."""
+        """The one message for a run folder that exists without resume/force: it says what each of
+        the two settings would do with this folder."""
         status, m = "", None
         if self.has_manifest():
             try:
@@ -217,16 +217,17 @@ class RunFolder:
                 status = f" (status {m.get('status')}, {m.get('steps_done')}/{m.get('timesteps')} steps)"
             except ManifestError:
                 m, status = None, " (unreadable manifest)"
-        force = "--force to delete it and start again from step 0"
+        force = "force to delete it and start again from step 0"
         if m is None:
-            advice = f"pass {force} (--resume needs a readable manifest)"
+            advice = f"pass {force} (resume needs a readable manifest)"
         elif m.get("status") == "complete":
-            advice = f"pass --resume with a larger --timesteps to extend it, or {force}"
+            advice = f"pass resume with a larger timesteps to extend it, or {force}"
         elif self.has_checkpoint():
-            advice = f"pass --resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
+            advice = f"pass resume to continue it from its checkpoint at {m.get('checkpoint_steps')} steps, or {force}"
         else:
-            advice = f"it has no checkpoint yet, so --resume cannot continue it; pass {force}"
-        return UserError(f"run folder '{self.path}' already exists{status}; {advice}")
+            advice = f"it has no checkpoint yet, so resume cannot continue it; pass {force}"
+        return UserError(f"run folder '{self.path}' already exists{status}; {advice}",
+                         settings=["resume", "force", "timesteps"])
 
     def check_new(self, resume: bool, force: bool) -> None:
         """Raise :meth:`exists_error` when a run is here and neither ``resume`` nor ``force`` says what to do."""
@@ -261,35 +262,37 @@ class RunFolder:
     def _continue(self, want: Wanted) -> Decision:
         """``done`` or ``resume`` for ``want``, or the :class:`Refusal` that says why not."""
         if not self.has_manifest():
-            raise Refusal(f"cannot resume: '{self.path}' has no {MANIFEST}; use --force to start it again", True)
+            raise Refusal(f"cannot resume: '{self.path}' has no {MANIFEST}; use force to start it again", True,
+                          ["force"])
         try:
             old = self.read_manifest()
         except ManifestError as exc:
             raise Refusal(f"cannot resume: {self.manifest_path} is unreadable ({exc.cause or 'not a JSON object'}); "
-                          f"use --force", True) from None
+                          f"use force", True, ["force"]) from None
         where = f"cannot resume '{self.path}'"
         for key in ("env", "algo", "seed"):
             if old.get(key) != getattr(want, key):
                 raise Refusal(f"{where}: it was run with {key}={old.get(key)!r}, not {getattr(want, key)!r}")
         if manifest_backend(old) != want.backend:
-            raise Refusal(f"{where}: it was trained with --backend {manifest_backend(old)}, not {want.backend}; "
-                          f"pass --backend {manifest_backend(old)} to continue it")
+            raise Refusal(f"{where}: it was trained with backend {manifest_backend(old)}, not {want.backend}; "
+                          f"pass backend {manifest_backend(old)} to continue it", settings=["backend"])
         old_hp = old.get("hyperparams")
         changed = changed_hyperparams(old_hp or {}, want.hyperparams)
         if changed:
             k = changed[0]
             raise Refusal(f"{where}: hyperparameter '{k}' was {(old_hp or {}).get(k)!r}, now {want.hyperparams.get(k)!r}; "
-                          f"resume with the same settings or use --force", not isinstance(old_hp, dict))
+                          f"resume with the same settings or use force", not isinstance(old_hp, dict), ["force"])
         done = int(old.get("steps_done") or 0)
         if old.get("status") == "complete" and want.timesteps <= done <= want.target:
             return Decision("done", old)
         if done > want.target:
-            raise Refusal(f"{where} to {want.timesteps} steps: it already has {done}; pass --timesteps >= {done}")
+            raise Refusal(f"{where} to {want.timesteps} steps: it already has {done}; pass timesteps >= {done}",
+                          settings=["timesteps"])
         if not self.has_checkpoint():
             raise Refusal(f"{where}: it stopped ({old.get('status')}) at {done} steps before its first checkpoint "
                           f"(taken every {old.get('checkpoint_freq')} steps and every "
-                          f"{old.get('checkpoint_minutes', '?')} min); --force starts it again from step 0",
-                          old.get("status") != "complete")
+                          f"{old.get('checkpoint_minutes', '?')} min); force starts it again from step 0",
+                          old.get("status") != "complete", ["force"])
         return Decision("resume", old)
 
 
@@ -315,11 +318,11 @@ def find_runs(root: Path) -> list[Path]:
     pointing ``--runs`` inside."""
     root = Path(root)
     if not root.exists():
-        raise UserError(f"--runs folder '{root}' does not exist; point it at a folder of run folders "
-                        f"(e.g. results/)")
+        raise UserError(f"runs folder '{root}' does not exist; point it at a folder of run folders "
+                        f"(e.g. results/)", settings=["runs"])
     if not root.is_dir():
-        raise UserError(f"--runs '{root}' is a file, not a folder; point it at a folder of run folders "
-                        f"(e.g. results/)")
+        raise UserError(f"runs '{root}' is a file, not a folder; point it at a folder of run folders "
+                        f"(e.g. results/)", settings=["runs"])
     if RunFolder(root).has_manifest():
         return [root]
     return sorted(p.parent for p in root.rglob(MANIFEST)

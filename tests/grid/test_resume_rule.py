@@ -72,14 +72,14 @@ def test_a_complete_cell_trained_beyond_the_budget_is_refused_as_train_refuses_i
     with pytest.raises(UserError) as exc:
         plan(_grid(), tmp_path)
     rd = tmp_path / "Pendulum-v1" / "ppo" / "seed0"
-    assert str(exc.value) == f"cannot resume '{rd}' to 128 steps: it already has 256; pass --timesteps >= 256"
+    assert str(exc.value) == f"cannot resume '{rd}' to 128 steps: it already has 256; pass timesteps >= 256"
     assert [c.action for c in plan(_grid(timesteps=256), tmp_path)] == ["skip"]
 
 
 def test_an_interrupted_cell_beyond_the_budget_is_refused_before_anything_runs(tmp_path):
     """Before: planned as a resume, which train then refused inside the worker (a failed cell)."""
     _cell(tmp_path, "interrupted", 192, checkpoint=True)
-    with pytest.raises(UserError, match=r"to 128 steps: it already has 192; pass --timesteps >= 192$"):
+    with pytest.raises(UserError, match=r"to 128 steps: it already has 192; pass timesteps >= 192$"):
         plan(_grid(), tmp_path)
 
 
@@ -90,7 +90,7 @@ def test_a_complete_cell_below_the_budget_without_a_checkpoint_is_kept(tmp_path)
     with pytest.raises(UserError) as exc:
         plan(_grid(timesteps=256), tmp_path)
     assert str(exc.value) == (f"cannot resume '{rd}': it stopped (complete) at 128 steps before its first checkpoint "
-                              f"(taken every 64 steps and every 5 min); --force starts it again from step 0")
+                              f"(taken every 64 steps and every 5 min); force starts it again from step 0")
     assert [c.action for c in plan(_grid(timesteps=256), tmp_path, force=True)] == ["train"]
 
 
