@@ -77,7 +77,9 @@ def interrupt_once() -> None:
 def starting_worker() -> Iterator[None]:
     """Around the start of a worker process (in its driver's main thread): the worker inherits SIGINT
     ignored; meanwhile the driver holds SIGINT blocked, so a Ctrl-C in that moment reaches it just
-    after (Linux never discards a blocked signal) instead of being lost."""
+    after (Linux never discards a blocked signal) instead of being lost. Only the calling thread
+    blocks it: in a driver with other threads a Ctrl-C of that moment may land on one of them, where
+    the disposition is SIG_IGN, and is dropped (the window is the few milliseconds of a process start)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

@@ -6,6 +6,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import threading
 import time
 
 import pytest
@@ -49,7 +50,9 @@ def test_a_worker_starts_with_sigint_ignored_and_the_drivers_ctrl_c_is_kept():
     with pytest.raises(KeyboardInterrupt):
         with starting_worker():
             proc.start()
-            os.kill(os.getpid(), signal.SIGINT)  # held back until the block ends
+            # to the main thread (as a terminal's Ctrl-C reaches a driver without other threads): a
+            # process-directed kill may go to another thread of pytest's process, where it is ignored
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)  # held back until the block ends
             time.sleep(0.2)  # a Ctrl-C not held back would interrupt here
             reached_the_end = True
     assert reached_the_end
