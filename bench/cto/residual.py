@@ -15,7 +15,7 @@ zero after it (``keyframes * knot_steps`` steps, default 5 x 8 = 40 steps = 1.2 
 the block to landing). The zero vector is the policy alone, bit for bit (tested).
 
 Objective (minimised): the mean over K starts, drawn per generation g from the harvest's ``opt``
-set (``default_rng([seed, 2, g])``), of CTO v2's task objective (:func:`bench.cto.trajectory.objective`,
+set (``default_rng([seed, 2, g])``; ``--fixed-starts``: g = 0, the same K in every generation), of CTO v2's task objective (:func:`bench.cto.trajectory.objective`,
 ``-(R + 100 success - 30 terminated)``, every termination penalised) over ``horizon`` closed-loop
 steps (default: the harvest's horizon, 60). Selection: every ``select_every`` generations and at the
 end, the CMA-ES mean is measured on the fixed ``select`` set; the stored residual is the best of those
@@ -137,10 +137,16 @@ class GateConfig:
     select_every: int = 10
     horizon: int | None = None  # default: the harvest's
     seed: int = 0
+    fixed_starts: bool = False  # the same K opt starts in every generation (drawn with g = 0), as robust.py
 
     @property
     def plan(self) -> ResidualPlan:
         return ResidualPlan(self.keyframes, self.knot_steps)
+
+
+def opt_starts(pool: np.ndarray, cfg: GateConfig, g: int) -> np.ndarray:
+    """Generation g's K opt starts: ``default_rng([seed, 2, g])`` (g = 0 throughout with ``fixed_starts``)."""
+    return np.random.default_rng([cfg.seed, 2, 0 if cfg.fixed_starts else g]).choice(pool, cfg.k, replace=False)
 
 
 def optimise(run, harvest, cfg: GateConfig, log=print) -> dict:
@@ -169,7 +175,7 @@ def optimise(run, harvest, cfg: GateConfig, log=print) -> dict:
         cand: list = []
         select(0, np.zeros(plan.dim))
         for g in range(cfg.generations):
-            idx = np.random.default_rng([cfg.seed, 2, g]).choice(opt_pool, cfg.k, replace=False)
+            idx = opt_starts(opt_pool, cfg, g)
             xs = [cma.ask() for _ in range(cma.population_size)]
             fs = [on(idx, xi) for xi in xs]
             cma.tell([(xi, float(f.mean())) for xi, (f, _) in zip(xs, fs)])
@@ -236,9 +242,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("generations", "popsize", "k", "keyframes", "knot_steps", "select_every", "horizon", "seed"):
         ap.add_argument(f"--{name.replace('_', '-')}", type=int, default=getattr(d, name))
     ap.add_argument("--sigma0", type=float, default=d.sigma0)
+    ap.add_argument("--fixed-starts", action="store_true", help="the same K opt starts in every generation")
     a = ap.parse_args(argv)
     cfg = GateConfig(**{n: getattr(a, n) for n in ("height", "generations", "popsize", "k", "keyframes", "knot_steps",
-                                                   "sigma0", "select_every", "horizon", "seed")})
+                                                   "sigma0", "select_every", "horizon", "seed", "fixed_starts")})
     try:
         h = hv.load(a.harvest)
         h.stage_of(cfg.height)

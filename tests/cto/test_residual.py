@@ -109,3 +109,11 @@ def test_harvest_of_another_model(harvested, tmp_path, capsys):
     assert rs.main(["--run", str(other), "--harvest", str(harvested), "--height", "0.05", "--out",
                     str(tmp_path / "g")]) == 2
     assert "harvested from another model" in capsys.readouterr().err
+
+
+def test_opt_starts_per_generation_or_fixed():
+    pool = np.arange(1, 65)
+    fresh, fixed = rs.GateConfig(0.3, k=8), rs.GateConfig(0.3, k=8, fixed_starts=True)
+    a, b = rs.opt_starts(pool, fresh, 0), rs.opt_starts(pool, fresh, 1)
+    assert len(set(a)) == 8 and set(a) <= set(pool) and not np.array_equal(a, b)
+    assert np.array_equal(rs.opt_starts(pool, fixed, 0), a) and np.array_equal(rs.opt_starts(pool, fixed, 7), a)
