@@ -39,7 +39,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from bench.cto.trajectory import _interp, objective
+from bench.cto.trajectory import CHANNELS, _interp, objective
 from bench.errors import UserError
 
 GATE_RATE, GATE_POLICY_MAX = 0.8, 0.3  # pass: >= 80 % with the residual where the policy alone is <= 30 %
@@ -47,14 +47,22 @@ GATE_RATE, GATE_POLICY_MAX = 0.8, 0.3  # pass: >= 80 % with the residual where t
 
 @dataclass(frozen=True)
 class ResidualPlan:
-    """``keyframes`` x 12 free keyframes, ``knot_steps`` apart, then a zero keyframe; zero after."""
+    """``keyframes`` free keyframes, ``knot_steps`` apart, then a zero keyframe; zero after.
+    ``channels="joints"``: all 12 joints; ``"sagittal"``: CTO's 4 channels (front hip, front knee,
+    rear hip, rear knee; :mod:`bench.cto.trajectory`) added to the left and the right leg alike,
+    abduction 0 (the policy keeps its own asymmetric gait; a quarter of the dimension)."""
 
     keyframes: int = 5
     knot_steps: int = 8
+    channels: str = "joints"
+
+    @property
+    def width(self) -> int:
+        return 12 if self.channels == "joints" else CHANNELS
 
     @property
     def dim(self) -> int:
-        return self.keyframes * 12
+        return self.keyframes * self.width
 
     @property
     def window(self) -> int:
@@ -65,8 +73,14 @@ class ResidualPlan:
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.dim,):
             raise ValueError(f"expected {self.dim} residual parameters, got shape {x.shape}")
-        kn = np.vstack([x.reshape(self.keyframes, 12), np.zeros((1, 12))])
-        return _interp(kn, np.arange(steps) / self.knot_steps)
+        kn = np.vstack([x.reshape(self.keyframes, self.width), np.zeros((1, self.width))])
+        r = _interp(kn, np.arange(steps) / self.knot_steps)
+        if self.channels == "joints":
+            return r
+        out = np.zeros((steps, 12))
+        for leg in range(4):  # FR, FL, RR, RL: hip and knee of the leg's pair (front: 0, 1; rear: 2, 3)
+            out[:, 3 * leg + 1: 3 * leg + 3] = r[:, (0, 1)] if leg < 2 else r[:, (2, 3)]
+        return out
 
 
 class PolicyActor:
@@ -133,6 +147,7 @@ class GateConfig:
     k: int = 8  # opt starts per generation
     keyframes: int = 5
     knot_steps: int = 8
+    channels: str = "joints"  # or "sagittal" (ResidualPlan)
     sigma0: float = 0.2
     select_every: int = 10
     horizon: int | None = None  # default: the harvest's
@@ -141,7 +156,7 @@ class GateConfig:
 
     @property
     def plan(self) -> ResidualPlan:
-        return ResidualPlan(self.keyframes, self.knot_steps)
+        return ResidualPlan(self.keyframes, self.knot_steps, self.channels)
 
 
 def opt_starts(pool: np.ndarray, cfg: GateConfig, g: int) -> np.ndarray:
@@ -242,10 +257,12 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("generations", "popsize", "k", "keyframes", "knot_steps", "select_every", "horizon", "seed"):
         ap.add_argument(f"--{name.replace('_', '-')}", type=int, default=getattr(d, name))
     ap.add_argument("--sigma0", type=float, default=d.sigma0)
+    ap.add_argument("--channels", choices=("joints", "sagittal"), default=d.channels,
+                    help="residual per joint (12) or CTO's 4 sagittal channels, both sides alike")
     ap.add_argument("--fixed-starts", action="store_true", help="the same K opt starts in every generation")
     a = ap.parse_args(argv)
     cfg = GateConfig(**{n: getattr(a, n) for n in ("height", "generations", "popsize", "k", "keyframes", "knot_steps",
-                                                   "sigma0", "select_every", "horizon", "seed", "fixed_starts")})
+                                                   "sigma0", "select_every", "horizon", "seed", "fixed_starts", "channels")})
     try:
         h = hv.load(a.harvest)
         h.stage_of(cfg.height)

@@ -31,6 +31,12 @@ def test_plan_interpolates_to_zero():
     assert not a[12:].any()  # exact zeros after the window
     with pytest.raises(ValueError, match="expected 36 residual parameters"):
         plan.actions(np.zeros(35), 20)
+    sag = rs.ResidualPlan(keyframes=3, knot_steps=4, channels="sagittal")
+    y = np.arange(sag.dim, dtype=float) + 1.0
+    s = sag.actions(y, 20)
+    assert sag.dim == 12 and not s[:, [0, 3, 6, 9]].any()  # no abduction
+    assert np.array_equal(s[:, 1:3], s[:, 4:6]) and np.array_equal(s[:, 7:9], s[:, 10:12])  # left = right
+    assert np.array_equal(s[4, [1, 2, 7, 8]], y[4:8]) and not s[12:].any()
 
 
 def test_zero_residual_reproduces_the_policy_rollout(policy):
