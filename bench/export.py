@@ -199,7 +199,7 @@ def export_zoo(run_dir: Path, out: Path, exp_id: int = 1) -> Path:
     from bench.registry import get_env
 
     run_dir, out = Path(run_dir), Path(out)
-    manifest = finished_manifest(run_dir)
+    manifest, folder = finished_manifest(run_dir), RunFolder(run_dir)
     hp = manifest["hyperparams"]
     if exp_id < 1:
         raise UserError(f"exp_id must be >= 1 (rl-zoo3's <env>_<id> folders), got {exp_id}", settings=["exp_id"])

@@ -40,9 +40,13 @@ def test_one_worker_in_process_runs_here_with_one_line_failures():
     assert done[1] == (False, "AttributeError: module 'os' has no attribute 'no_such_function'")
 
 
-def test_a_worker_starts_with_sigint_ignored_and_the_drivers_ctrl_c_is_kept():
+def test_a_worker_starts_with_sigint_ignored_and_the_drivers_ctrl_c_is_kept(request):
     """While a worker starts, Ctrl-C reaches only its driver (no traceback from a half-imported
     worker), and the driver's own Ctrl-C of that moment is delivered just after, not lost."""
+    # Python's own handler, whatever an earlier in-process test left installed (interrupt_once's
+    # handler marks a run interrupted instead of raising, and the test then failed by order)
+    earlier = signal.signal(signal.SIGINT, signal.default_int_handler)
+    request.addfinalizer(lambda: signal.signal(signal.SIGINT, earlier))
     ctx = mp.get_context("spawn")
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=worker_targets.report_sigint, args=(child,))
