@@ -97,6 +97,15 @@ def _two_workers(pid):
         return None
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: SIGINT/SIGTERM at their defaults and unblocked, as a shell starts a
+    command. A child inherits an ignored or blocked signal from pytest's process, which an earlier
+    in-process test may have left so (CI: the Ctrl-C was ignored, 120 s timeout, or exit 1)."""
+    signal.pthread_sigmask(signal.SIG_SETMASK, set())
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
@@ -110,7 +119,7 @@ def test_an_interrupted_evaluation_stops_its_workers_and_keeps_the_previous_tabl
     proc = subprocess.Popen(bench_cmd("evaluate", "--runs", str(runs), "--episodes", "5000", "--workers", "2",
                                       "--report-dir", str(out), "--quiet"),
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_as_from_a_terminal)
     workers = []
     try:
         workers = wait_for(lambda: _two_workers(proc.pid), 120, "two evaluation workers with their SIGINT handler")

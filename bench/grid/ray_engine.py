@@ -91,6 +91,10 @@ def install_folder(data: bytes, dest: Path) -> None:
     """Unpack a returned run folder next to ``dest`` and rename it into place."""
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
+    # a driver killed mid-install (SIGKILL skips the finally below) left its staging folder; the grid's
+    # out lock makes this driver the folder's only writer, so any earlier one is stale
+    for stale in [*dest.parent.glob(f".{dest.name}.incoming.*"), *dest.parent.glob(f".{dest.name}.old.*")]:
+        shutil.rmtree(stale, ignore_errors=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.incoming.", dir=dest.parent))
     try:
         unpack(data, tmp)

@@ -157,12 +157,15 @@ def test_sigkill_of_the_driver_then_rerun_finishes_without_retraining(head, tmp_
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=30)
     kept = {c: (c / "model.zip").stat().st_mtime_ns for c in first}
-    assert not no_partial_files(out)
+    # a kill during a result's install may leave its hidden staging folder (never a cell folder); the
+    # rerun installs that cell again and removes it
+    assert all(p.name.startswith(".") and ".incoming." in p.name for p in no_partial_files(out))
     again = run_bench(*args)
     assert again.returncode == 0, again.stdout + again.stderr
     assert f"{len(kept)} complete, {4 - len(kept)} to train" in again.stdout
     assert all((c / "model.zip").stat().st_mtime_ns == t for c, t in kept.items())
     assert len(cells(out)) == 4 and all(manifest(c)["status"] == "complete" for c in cells(out))
+    assert not no_partial_files(out)
 
 
 def test_unreachable_cluster_fails_within_seconds(tmp_path):
@@ -199,3 +202,22 @@ def test_a_cluster_that_wants_another_token_fails_in_one_line(head, tmp_path, to
                          "or point RAY_AUTH_TOKEN_PATH at a file holding it")
     assert (str(path) in line) == (token == "missing")  # Ray names the file it could not read
     assert time.monotonic() - t0 < 60 and not (tmp_path / "o").exists()
+
+
+def test_install_removes_a_killed_drivers_staging_folder(tmp_path):
+    """A driver SIGKILLed mid-install leaves ``.<cell>.incoming.*``; the next install of that cell
+    removes it (and an ``.old.`` one), and leaves other cells' files alone."""
+    from bench.grid.ray_engine import install_folder, pack
+
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "manifest.json").write_text("{}")
+    dest = tmp_path / "out" / "seed1"
+    stale = [tmp_path / "out" / ".seed1.incoming.abc", tmp_path / "out" / ".seed1.old.123"]
+    other = tmp_path / "out" / ".seed2.incoming.xyz"
+    for p in [*stale, other]:
+        p.mkdir(parents=True)
+        (p / "half.bin").write_bytes(b"x")
+    install_folder(pack(src), dest)
+    assert (dest / "manifest.json").read_text() == "{}"
+    assert not any(p.exists() for p in stale) and (other / "half.bin").exists()
