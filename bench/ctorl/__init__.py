@@ -62,6 +62,12 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "reset_x": ((float, type(None)), None, "v2: fixed block distance at training resets (null = the env's)"),
     "episode_after": ((int, type(None)), None, "v2: truncate training episodes this many steps after the "
                                                "reference's end (null = the env's episode end)"),
+    "residual_scale": ((float,), 1.0, "v2, with residual: the policy's action is scaled by this while the "
+                                      "reference runs (clip(a_ref + scale a)), so exploration noise does not "
+                                      "swamp the reference; 1 elsewhere"),
+    "stages": ((list, type(None)), None, "v2: the buffer stages used as references, by height (null = all nine); "
+                                         "a block takes the lowest listed stage at or above its height, else "
+                                         "the highest listed"),
     "approach": ((str,), "run", "v2: run (the hand-over fires as the trunk reaches the reference's start x) or "
                                 "stop (bench.ctorl.approach: reward toward the start state, hand-over only at "
                                 "the start spot at rest, training episodes that run past it end)"),
@@ -78,7 +84,7 @@ VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after", "approach", *STOP_KEYS)}
+                "reset_x", "episode_after", "stages", "residual_scale", "approach", *STOP_KEYS)}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -112,6 +118,22 @@ def load_for_env(hp: dict[str, Any], env_id: str):
         raise UserError(f"CTO buffer '{path}' is for task '{buf.task}' ({buf.env_id}), not {env_id}; "
                         f"pass the buffer of this env's task or leave buffer unset")
     return buf
+
+
+def stage_indices(hp: dict[str, Any], buf) -> tuple[int, ...] | None:
+    """The buffer stage indices hyperparameter ``stages`` names by height (None: all), or a UserError."""
+    hs = hp.get("stages")
+    if hs is None:
+        return None
+    have = [round(float(h), 6) for h in buf.heights]
+    if not hs or not all(isinstance(h, (int, float)) and not isinstance(h, bool) for h in hs):
+        raise UserError(f"hyperparameter 'stages' must be a non-empty list of stage heights or null, got {hs!r}; "
+                        f"e.g. overrides stages=[0.3,0.4]", settings=["overrides"])
+    missing = [h for h in hs if round(float(h), 6) not in have]
+    if missing:
+        raise UserError(f"hyperparameter 'stages' names heights {missing} that the buffer has no stage for "
+                        f"(its stages: {', '.join(f'{h:g}' for h in have)}); fix the list", settings=["overrides"])
+    return tuple(sorted({have.index(round(float(h), 6)) for h in hs}))
 
 
 def version(hp: dict[str, Any]) -> str:
@@ -155,7 +177,7 @@ def validate(hp: dict[str, Any], env_entry) -> None:
             raise UserError(f"hyperparameter '{key}' must be in [{lo}, {hi}] (the env's {param} range), "
                             f"got {get(key)}; fix the value")
     for key in ("start_tol", "k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel", "et_dist", "et_rot",
-                "task_bound"):
+                "task_bound", "residual_scale"):
         if not float(get(key)) > 0.0:
             raise UserError(f"hyperparameter '{key}' must be > 0, got {get(key)}; fix the value")
     from bench.ctorl.approach import APPROACHES
@@ -184,7 +206,7 @@ def validate(hp: dict[str, Any], env_entry) -> None:
     if env_entry.family != "laikago":
         raise UserError(f"algorithm 'cto-rl' needs a Laikago task (LaikagoJumpUp-v0/v1, LaikagoHurdle-v0/v1), "
                         f"not '{env_entry.id}'; pick one of those envs")
-    load_for_env(hp, env_entry.id)
+    stage_indices(hp, load_for_env(hp, env_entry.id))
 
 
 def wrap_env(env, hp: dict[str, Any], env_entry, training: bool):

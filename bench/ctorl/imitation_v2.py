@@ -37,8 +37,13 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
   reward toward the reference's start state, the hand-over only at the start spot at rest, training
   episodes that run past the spot terminated; ``stop_tol``, ``stop_speed``, ``stop_scale``,
   ``stop_near``).
-* **Options**: ``residual`` (the env gets ``clip(a_ref + a)``), ``reset_height`` / ``reset_x`` (fix the
-  task at *training* resets, for single-stage pilots; evaluation keeps the env's task),
+* **Options**: ``residual`` (the env gets ``clip(a_ref + a)``; with ``residual_scale`` s,
+  ``clip(a_ref + s a)`` while the reference runs: PPO's initial exploration noise, std 0.37 at
+  ``log_std_init`` -1, takes the pass3 references from 62/64 to 0/64 successes from the spot, so a
+  residual policy must explore at the references' tolerance), ``reset_height`` / ``reset_x`` (fix the
+  task at *training* resets, for single-stage pilots; evaluation keeps the env's task), ``stages``
+  (the stage heights used as references, e.g. ``(0.3, 0.4)``; a block takes the lowest listed stage at
+  or above its height: fewer, more general references),
   ``episode_after`` (training episodes are truncated that many steps after the reference's end, so
   samples go to the jump rather than to running on after success; evaluation keeps the env's end).
 
@@ -86,6 +91,8 @@ class ImitationV2Params:
     reset_height: float | None = None
     reset_x: float | None = None
     episode_after: int | None = None
+    stages: tuple[float, ...] | None = None
+    residual_scale: float = 1.0
     approach: str = "run"  # one of bench.ctorl.approach.APPROACHES
     stop_tol: float = 0.1
     stop_speed: float = 0.3
@@ -182,6 +189,16 @@ class ImitationV2(CTOImitation):
         self._stop = StopParams(params.stop_tol, params.stop_speed, params.stop_scale, params.stop_near)
 
     # ------------------------------------------------------------------ state
+    def stage_for(self, h: float) -> int:
+        """The reference stage for a block of height ``h``: the buffer's rule (the lowest stage at or
+        above ``h``, else the highest) over the stages ``params.stages`` lists (all when None)."""
+        if self.params.stages is None:
+            return self.buffer.for_height(h)
+        hs = np.asarray(self.buffer.heights, dtype=float)
+        ks = [k for k in range(len(hs)) if any(abs(hs[k] - s) < 1e-6 for s in self.params.stages)]
+        above = [k for k in ks if hs[k] >= h - 1e-9]
+        return min(above, key=lambda k: hs[k]) if above else max(ks, key=lambda k: hs[k])
+
     def robot_features(self) -> Features:
         d, t = self.env.unwrapped.data, self.env.unwrapped.current_task
         feet = self._fk(d.qpos, float(t.near), float(t.height), float(t.width))
@@ -250,7 +267,7 @@ class ImitationV2(CTOImitation):
             options = {**fixed, **(options or {})}
         obs, info = self.env.reset(seed=seed, options=options)
         base = self.env.unwrapped
-        self._k = self.buffer.for_height(float(base.current_task.height))
+        self._k = self.stage_for(float(base.current_task.height))
         self.ref: Reference = self.references[self._k]
         self.clock = -1
         if self.training and p.rsi and base.np_random.uniform() < p.rsi_prob:
@@ -262,7 +279,8 @@ class ImitationV2(CTOImitation):
     def step(self, action):
         a = np.asarray(action, dtype=np.float64)
         if self.params.residual:
-            a = np.clip(self.reference_action() + a, -1.0, 1.0)
+            scale = self.params.residual_scale if 0 <= self.clock < len(self.ref.actions) else 1.0
+            a = np.clip(self.reference_action() + scale * a, -1.0, 1.0)
         obs, r_task, terminated, truncated, info = self.env.step(a)
         if self.started:
             self.clock += 1
@@ -296,4 +314,5 @@ def params_v2(hp: dict[str, Any]) -> ImitationV2Params:
     vals = {k: hp.get(k, getattr(d, k)) for k in ImitationV2Params.__dataclass_fields__}
     vals = {k: getattr(d, k) if v is None and k in ("rsi", "rsi_prob") else v for k, v in vals.items()}
     vals["future"] = tuple(int(o) for o in vals["future"])
+    vals["stages"] = None if vals["stages"] is None else tuple(float(h) for h in vals["stages"])
     return ImitationV2Params(**vals)

@@ -5,7 +5,9 @@ episodes of the run's final model (or ``--checkpoint``: its last checkpoint, for
 training) in the evaluation wrapper rebuilt from the manifest (``training=False``: the env's task
 and episode end, no RSI, no early termination), from the env's noisy starts (``--noise`` rad on the
 joints, the env's default 0.02); ``--open-loop`` replays the stage's stored actions instead (the
-baseline a policy has to beat). Per episode: success, the steps spent imitating, the mean ``r_imi``
+baseline a policy has to beat; a residual run's wrapper adds them itself, so it gets zeros);
+``--action-noise SIGMA`` adds N(0, SIGMA) to every action (seeded per episode), e.g. PPO's exploration
+noise on the open-loop baseline. Per episode: success, the steps spent imitating, the mean ``r_imi``
 and terms over those steps, ``tracking_failed_at`` (v2 runs: the clock at which the training
 wrapper's early-termination test would have fired; -1: never), the mean forward-velocity excess
 over the reference's (m/s) and the trunk's x offset from it (m) at the end, both up to that step
@@ -63,9 +65,11 @@ def _offsets(env) -> tuple[float, float]:
 
 
 def measure(run, height: float, x: float, episodes: int, noise: float, seed_base: int = 10_000,
-            open_loop: bool = False) -> list[dict]:
+            open_loop: bool = False, action_noise: float = 0.0) -> list[dict]:
     """Per-episode rows (module docstring); ``open_loop``: the stage's stored actions instead of the
-    policy (zeros after their end), i.e. the reference replayed from the noisy starts (the baseline)."""
+    policy (zeros after their end; zeros throughout for a residual wrapper, which adds them), i.e. the
+    reference replayed from the noisy starts (the baseline); ``action_noise``: N(0, sigma) added to
+    each action, drawn from ``default_rng(seed_base + episode)``."""
     from bench.registry import get_algo, get_env
 
     entry = get_env(run.manifest["env"])
@@ -75,14 +79,19 @@ def measure(run, height: float, x: float, episodes: int, noise: float, seed_base
     try:
         for i in range(episodes):
             obs, _ = env.reset(seed=seed_base + i, options={"height": height, "x": x})
+            rng = np.random.default_rng(seed_base + i)
             terms: list[list[float]] = []
             failed_at, n_ok, done, length, info = -1, None, False, 0, {}
             stored = env.buffer.trajectory(env.ref.stage)["actions"] if open_loop else None
+            if open_loop and getattr(env.params, "residual", False):
+                stored = np.zeros_like(stored)
             while not done:
                 if open_loop:
                     action = stored[length] if length < len(stored) else np.zeros(12)
                 else:
                     action, _ = run.model.predict(run.normalize(obs), deterministic=True)
+                if action_noise > 0.0:
+                    action = np.asarray(action, dtype=np.float64) + rng.normal(0.0, action_noise, 12)
                 obs, _, terminated, truncated, info = env.step(action)
                 length += 1
                 # the env latches success: once past the reference, the rest cannot change the result
@@ -126,11 +135,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--noise", type=float, default=0.02, help="reset noise on the joint angles (rad)")
     ap.add_argument("--episodes", type=int, default=40)
     ap.add_argument("--open-loop", action="store_true", help="replay the stage's stored actions (the baseline)")
+    ap.add_argument("--action-noise", type=float, default=0.0, metavar="SIGMA",
+                    help="add N(0, SIGMA) to every action (e.g. exploration noise on --open-loop)")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     try:
         if a.episodes < 1:
             raise UserError(f"--episodes must be >= 1, got {a.episodes}")
+        if not a.action_noise >= 0.0:
+            raise UserError(f"--action-noise must be >= 0 (a standard deviation), got {a.action_noise}")
         folder = RunFolder(a.run)
         if not folder.has_manifest():
             raise UserError(f"'{a.run}' is not a run folder (no {MANIFEST}); pass <out>/<env>/cto-rl/seed<k>")
@@ -143,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         if run.manifest.get("algo") != "cto-rl":
             raise UserError(f"'{a.run}' is a {run.manifest.get('algo')} run, not cto-rl; pass a cto-rl run folder")
         ensure_writable_dir(a.out)
-        rows = measure(run, a.height, a.x, a.episodes, a.noise, open_loop=a.open_loop)
+        rows = measure(run, a.height, a.x, a.episodes, a.noise, open_loop=a.open_loop, action_noise=a.action_noise)
     except UserError as exc:
         print(f"error: {exc.shown(parser_flags(ap))}", file=__import__("sys").stderr)
         return 2
@@ -151,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     steps = 0 if a.open_loop else int(run.model.num_timesteps)
     atomic_write_json(a.out / "summary.json", summary(rows, run=a.run.name, steps=steps, height=a.height, x=a.x,
                                                       noise=a.noise, checkpoint=a.checkpoint,
-                                                      open_loop=a.open_loop))
+                                                      open_loop=a.open_loop, action_noise=a.action_noise))
     print(pd.Series(summary(rows, steps=steps)).to_string())
     return 0
 

@@ -188,6 +188,23 @@ def test_training_reset_options_fix_the_task_and_evaluation_keeps_the_envs(make_
     assert len({round(ev.reset(seed=s)[1]["x"], 6) for s in range(3)}) == 3
 
 
+def test_stages_restrict_the_references_to_the_listed_heights(make_wrapped):
+    from bench.errors import UserError
+
+    env = make_wrapped(**NO_RSI, stages=[0.3, 0.4])
+    picked = {}
+    for h in (0.0, 0.12, 0.3, 0.31, 0.4):
+        _, info = env.reset(seed=0, options={"height": h, "x": 0.0})
+        picked[h] = info["ref_height"]
+    assert picked == {0.0: 0.3, 0.12: 0.3, 0.3: 0.3, 0.31: 0.4, 0.4: 0.4}
+    _, info = make_wrapped(**NO_RSI).reset(seed=0, options={"height": 0.12, "x": 0.0})
+    assert info["ref_height"] == pytest.approx(0.15)  # all nine: the buffer's rule
+    with pytest.raises(UserError, match=r"'stages' names heights \[0.33\] that the buffer has no stage for"):
+        make_wrapped(stages=[0.3, 0.33])
+    with pytest.raises(UserError, match="'stages' is an imitation v2 option"):
+        make_wrapped(imitation="v1", stages=[0.4])
+
+
 def test_episode_after_truncates_training_episodes_only(make_wrapped):
     for training, n_steps in ((True, None), (False, 60)):
         env = make_wrapped(training=training, **NO_RSI, episode_after=3)
@@ -207,6 +224,25 @@ def test_residual_replays_the_reference_with_zero_policy_action(make_wrapped):
     for _ in range(env.ref.last):
         _, _, term, _, info = env.step(np.zeros(12))
         assert info["r_imi"] == pytest.approx(1.0, abs=1e-12) and not term
+
+
+def test_residual_scale_shrinks_the_policy_action_only_while_the_reference_runs(make_wrapped):
+    env = make_wrapped(**NO_RSI, residual=True, residual_scale=0.1)
+    sent, inner = [], env.env.step
+    env.env.step = lambda a: (sent.append(np.array(a)), inner(a))[1]
+    a = np.full(12, 0.5)
+    env.reset(seed=0, options={"height": 0.4, "x": 0.0})  # on the spot: the clock starts at 0
+    ref = env.ref.actions
+    env.step(a)
+    np.testing.assert_allclose(sent[-1], np.clip(ref[0] + 0.05, -1, 1), atol=1e-12)
+    env.reset(seed=0, options={"height": 0.4, "x": 5.0})  # far from the block: approach, no reference
+    assert env.clock == -1
+    env.step(a)
+    np.testing.assert_allclose(sent[-1], a, atol=1e-12)
+    from bench.errors import UserError
+
+    with pytest.raises(UserError, match="'residual_scale' must be > 0"):
+        make_wrapped(residual=True, residual_scale=0.0)
 
 
 @pytest.mark.parametrize("hp", [{}, {"residual": True, "future": [2]}, {"approach": "stop"}])

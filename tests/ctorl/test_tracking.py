@@ -43,3 +43,23 @@ def test_tracking_summary_is_the_mean_over_imitated_steps(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "pass --checkpoint" in err and "\n" not in err
     assert not (tmp_path / "tr2").exists()
+
+
+def test_open_loop_of_a_residual_run_replays_the_reference_once_and_action_noise_degrades_it(tmp_path):
+    assert main(["train", "--algo", "cto-rl", "--env", "LaikagoJumpUp-v0", "--timesteps", "64", *SMOKE,
+                 "--set", "residual=true", "--set", "residual_scale=0.1", "--set", "reset_x=0.0",
+                 "--eval-freq", "0", "--quiet", "--out", str(tmp_path / "runs")]) == 0
+    run = tmp_path / "runs" / "LaikagoJumpUp-v0" / "cto-rl" / "seed0"
+    common = ["--run", str(run), "--height", "0.4", "--episodes", "2", "--noise", "0", "--open-loop"]
+    assert tracking_main([*common, "--out", str(tmp_path / "ol")]) == 0
+    ol = json.loads((tmp_path / "ol" / "summary.json").read_text())
+    # the wrapper adds the reference's action itself: zeros replay it exactly (stored + reference would not)
+    assert ol["r_imi_while_imitating"] == pytest.approx(1.0, abs=1e-12) and ol["success_rate"] == 1.0
+    assert ol["action_noise"] == 0.0
+    for out in ("n1", "n2"):
+        assert tracking_main([*common, "--action-noise", "0.3", "--out", str(tmp_path / out)]) == 0
+    n1, n2 = (pd.read_csv(tmp_path / o / "tracking.csv") for o in ("n1", "n2"))
+    pd.testing.assert_frame_equal(n1, n2)  # seeded per episode
+    assert n1["r_imi_mean"].max() < 0.9  # 0.3 rad-scale noise every step leaves the reference
+    assert tracking_main([*common, "--action-noise", "-1", "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad").exists()
