@@ -21,7 +21,8 @@ from bench import __version__
 from bench.errors import BenchWarning, CommandFailed, UserError, disk_error_line, parser_flags
 from bench.signals import terminate_as_interrupt
 
-COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion", "export")
+COMMANDS = ("list", "train", "evaluate", "grid", "report", "tune", "cto", "perf", "record", "completion", "export",
+            "campaign")
 
 
 class Parser(argparse.ArgumentParser):

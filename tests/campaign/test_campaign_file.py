@@ -1,0 +1,112 @@
+"""Campaign files (bench.campaign.spec): the shipped ones load and their commands parse; bad files,
+step names and settings are one error line naming what to fix, with nothing written."""
+
+import shlex
+
+import pytest
+
+from bench.campaign.spec import load_campaign, shipped_campaigns
+from bench.cli import build_parser, main
+from bench.grid.spec import load_grid
+
+STEP = "  - name: train\n    kind: grid\n    grid: smoke\n    out: results/s\n"
+
+
+def _write(tmp_path, text: str) -> str:
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_the_shipped_campaigns_are_the_studies_and_each_step_parses_as_its_command():
+    assert {"cto-rl-ablation", "paper-pg"} <= set(shipped_campaigns())
+    parser = build_parser()
+    for name in shipped_campaigns():
+        c = load_campaign(name)
+        assert c.name == name and c.description and c.steps
+        for step, argv in c.commands(parser, root=__import__("pathlib").Path(".")):
+            args = build_parser().parse_args(argv)  # the command's own parser takes the step as it is
+            assert args.command == step.kind == argv[0]
+            if step.kind == "grid":
+                grid = load_grid(args.grid)
+                assert args.variant is None or grid.variant(args.variant).name == f"{grid.name}/{args.variant}"
+            for key in ("out", "report_dir", "runs"):
+                value = getattr(args, key, None)
+                assert value is None or not str(value).startswith("/"), (name, step.name, key)
+
+
+def test_the_ablation_campaign_runs_every_variant_of_its_grid_then_the_sweep():
+    c = load_campaign("cto-rl-ablation")
+    grid = load_grid("cto-rl-ablation")
+    variants = [s.settings["variant"] for s in c.steps if s.kind == "grid"]
+    assert sorted(variants) == sorted(grid.variants)  # each variant once, none invented
+    assert [s.name for s in c.select("train")] == [f"train/{v}" for v in variants[:-1]]
+    ev = c.select("evaluate")[0].settings
+    assert (ev["runs"], ev["sweep"], ev["episodes"]) == ("results/cto-rl/ablation", "height=0:0.4:0.05", 40)
+
+
+def test_show_with_the_repository_root_prints_the_committed_commands_of_the_grid_header(capsys):
+    assert main(["campaign", "show", "cto-rl-ablation", "--root", "."]) == 0
+    commands = [shlex.split(line) for line in capsys.readouterr().out.splitlines() if not line.startswith("#")]
+    assert len(commands) == 11 and all(c[0] == "bench" for c in commands)
+    assert commands[2] == shlex.split("bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out "
+                                      "results/cto-rl/ablation/rsi --report-dir reports/cto-rl/ablation/rsi")
+    assert commands[8] == shlex.split("bench evaluate --runs results/cto-rl/ablation --sweep height=0:0.4:0.05 "
+                                      "--episodes 40 --workers 2 --report-dir reports/cto-rl/ablation/evaluate")
+
+
+def test_list_names_each_shipped_campaign_with_its_step_count(capsys):
+    assert main(["campaign", "list"]) == 0
+    out = capsys.readouterr().out
+    for name in shipped_campaigns():
+        assert any(line.split()[:3] == [name, str(len(load_campaign(name).steps)), "steps"]
+                   for line in out.splitlines()), name
+
+
+@pytest.mark.parametrize("text, message", [
+    ("steps:\n  - kind: train\n    grid: smoke\n", "step 1 has unknown kind 'train'; use one of grid, evaluate, report"),
+    ("steps:\n  - grid: smoke\n", "step 1 has no kind; use one of grid, evaluate, report"),
+    ("steps:\n  - kind: grid\n    grid: smoke\n", "step 'grid' (grid) needs 'out'; add it"),
+    ("steps:\n  - kind: evaluate\n    runs: r\n", "step 'evaluate' (evaluate) needs 'report_dir'; add it"),
+    ("description: x\n", "needs 'steps': a list of steps"),
+    ("stpes: []\n", "has unknown key 'stpes'; its keys are description, name, steps"),
+    ("steps:\n" + STEP + "    wrokers: 2\n", "campaign c, step 'train' has unknown setting 'wrokers' (its kind is grid); "
+                               "bench grid's settings: grid, variant"),
+    ("steps:\n" + STEP + "    force: true\n", "has setting 'force' (its kind is grid); rerun a step with "
+                                "`bench campaign run NAME --only STEP`"),
+    ("steps:\n" + STEP + "    workers: two\n", "campaign c, step 'train': `bench grid --grid smoke --out root/results/s --workers two` does "
+                                  "not parse (argument --workers: invalid int value: 'two')"),
+    ("steps:\n" + STEP + "    timesteps: 0\n", "campaign c, step 'train': 'timesteps' in grid"),
+    ("steps:\n" + STEP.replace("results/s", "/abs/s"), "'out' must be a path relative to the repository root"),
+    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation"), "grid cto-rl-ablation is a set of variants"),
+    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation") + "    variant: rsj\n", "has no variant 'rsj'; use one of ppo"),
+    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation") + "    variants: all\n", "'out' must contain {variant}"),
+    ("steps:\n" + STEP + STEP, "has two steps named 'train'; give each step its own name"),
+    ("steps:\n  - kind: grid\n    grid: smoek\n    out: o\n", "unknown grid 'smoek': did you mean smoke,"),
+])
+def test_a_bad_campaign_file_is_one_error_line_and_writes_nothing(tmp_path, capsys, text, message):
+    path = _write(tmp_path, text)
+    assert main(["campaign", "run", path, "--root", str(tmp_path / "root")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and len(err.splitlines()) == 1 and message in err.replace(str(tmp_path) + "/", "")
+    assert not (tmp_path / "root").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["campaign", "run", "cto-rl-ablaton"], "unknown campaign 'cto-rl-ablaton': did you mean cto-rl-ablation?"),
+    (["campaign", "status", "paper-pg", "--root", "ROOT"], None),
+    (["campaign", "run", "paper-pg", "--only", "trian"], "campaign paper-pg has no step 'trian'; did you mean train"),
+    (["campaign", "run", "paper-pg", "--from", "nope"], "has no step 'nope'; use one of train, report, train-tuned"),
+])
+def test_unknown_campaigns_and_steps_are_named_with_the_closest_ones(tmp_path, capsys, argv, message):
+    argv = [str(tmp_path / "root") if a == "ROOT" else a for a in argv]
+    if message is None:  # status of a root never run: every step left, nothing written
+        assert main(argv) == 0
+        lines = capsys.readouterr().out.splitlines()
+        assert [line.split()[:2] for line in lines] == [[s, "left"] for s in ("train", "report", "train-tuned",
+                                                                              "report-tuned")]
+    else:
+        assert main([*argv, "--root", str(tmp_path / "root")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and len(err.splitlines()) == 1 and message in err, err
+    assert not (tmp_path / "root").exists()
