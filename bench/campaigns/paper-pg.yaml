@@ -3,7 +3,7 @@
 # with public tuned settings (preset tuned). `bench campaign show paper-pg --root .` prints the
 # commands of the committed run (results/seed002, results/seed002-tuned, reports/seed002/); without
 # --root every path lies under runs/campaign/paper-pg/. Not steps (scripts outside the bench command):
-# scripts/seed002/summarize.py (summary.md) and scripts/compare_presets.py --seed 002 (tuned/compare.md).
+# scripts/seed002/summarize.py (summary.md) and scripts/compare_presets.py for paper 002 (tuned/compare.md).
 name: paper-pg
 description: paper 002, VPG/TRPO/PPO on three MuJoCo tasks, preset seed002 (5 seeds) and tuned (3 seeds), 300k steps
 steps:

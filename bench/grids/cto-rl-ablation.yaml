@@ -5,9 +5,10 @@
 # A rerun trains the same runs into a fresh --out (every hyperparameter the committed manifests record
 # is what this file resolves: tests/grid/test_campaigns.py); the committed cto-rl folders predate the
 # imitation keys added since, so `bench grid` refuses to continue them in place (other hyperparameters).
-# One variant:
-#   bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out runs/cto-rl/ablation/rsi --report-dir runs/cto-rl/ablation/rsi/tables
-# (the committed run: --out results/cto-rl/ablation/<variant> --report-dir reports/cto-rl/ablation/<variant>).
+# The whole study (every variant, then the swept test episodes) is the campaign
+# bench/campaigns/cto-rl-ablation.yaml: `bench campaign run cto-rl-ablation` (into runs/campaign/);
+# `bench campaign show cto-rl-ablation --root .` prints the committed run's commands, one variant e.g.
+#   bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out results/cto-rl/ablation/rsi --report-dir reports/cto-rl/ablation/rsi
 # The ablation ran two such one-worker calls side by side (the 2 cores), in priority order: ppo and
 # w0.50 (the comparable pair), rsi and wide (the diagnosis's remedies), residual, w0.75, w0.25, w0.00.
 # ppo and w0.50 are the campaign's seed-0 jump-up runs up to 500k (bench/grids/cto-rl-campaign.yaml).
@@ -17,8 +18,7 @@
 # the same command with --timesteps 1000000, --out runs/cto-rl/ablation/rsi.1M (committed:
 # results/cto-rl/ablation/rsi.1M) continues the copy from its final checkpoint. space.1M was trained
 # at 1 M from step 0 (its variant says so).
-# Analysis (40 episodes per height and run):
-#   bench evaluate --runs results/cto-rl/ablation --sweep height=0:0.4:0.05 --episodes 40 --workers 2 --report-dir reports/cto-rl/ablation/evaluate --quiet
+# Analysis (40 episodes per height and run): the campaign's evaluate step, then
 #   python scripts/cto-rl/track.py --runs results/cto-rl --heights 0,0.1,0.2,0.3 --episodes 10 --out reports/cto-rl/ablation/track
 #   python -m bench.ctorl.curves --runs results/cto-rl/ablation/<variant> --out reports/cto-rl/ablation/curves/<variant>   (each variant)
 #   python scripts/cto-rl/variants.py --episodes reports/cto-rl/seed0/evaluate/episodes.csv reports/cto-rl/ablation/evaluate/episodes.csv --out reports/cto-rl/ablation/variants
