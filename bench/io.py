@@ -50,6 +50,20 @@ def read_json(path: Path | str) -> Any:
     return json.loads(Path(path).read_text())
 
 
+def read_yaml(path: Path | str, what: str) -> Any:
+    """A YAML file's data; a file that is not valid YAML (or not text) is one UserError naming ``what``
+    (``grid file``, ``campaign file``) and the path."""
+    import yaml
+
+    from bench.errors import UserError
+
+    try:
+        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"{what} '{path}' is not valid YAML ({first}); fix the file") from None
+
+
 def _json_default(obj: Any) -> Any:
     import numpy as np
 

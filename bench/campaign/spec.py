@@ -36,8 +36,6 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-import yaml
-
 from bench.errors import UserError
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent.parent / "campaigns"
@@ -97,23 +95,21 @@ def shipped_campaigns() -> list[str]:
 def load_campaign(name_or_path: str | Path) -> Campaign:
     """A shipped campaign by name, or a campaign YAML file by path, validated (kinds, keys, grids and
     their variants) before anything runs."""
-    text = str(name_or_path)
-    path = Path(text)
-    if not (path.suffix in (".yaml", ".yml") or "/" in text or path.is_file()):
-        path = CAMPAIGN_DIR / f"{text}.yaml"
-        if not path.is_file():
-            close = difflib.get_close_matches(text, shipped_campaigns(), n=3, cutoff=0.4)
+    from bench.io import read_yaml
+
+    path = Path(name_or_path)
+    shipped = shipped_campaigns()
+    if not path.is_file() and path.suffix not in (".yaml", ".yml") and "/" not in str(path):
+        if str(path) not in shipped:
+            close = difflib.get_close_matches(str(path), shipped, n=3, cutoff=0.4)
             hint = f"did you mean {', '.join(close)}? " if close else ""
-            raise UserError(f"unknown campaign '{text}': {hint}use one of {', '.join(shipped_campaigns())} "
-                            f"(`bench campaign list`) or the path of a campaign YAML file")
-    if not path.is_file():
-        raise UserError(f"campaign file '{path}' does not exist; pass a shipped campaign name "
-                        f"({', '.join(shipped_campaigns())}) or an existing YAML file")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UserError(f"campaign file '{path}' is not valid YAML ({first}); fix the file") from None
+            raise UserError(f"unknown campaign '{path}': {hint}use one of {', '.join(shipped)} (`bench campaign "
+                            f"list`) or the path of a campaign YAML file")
+        path = CAMPAIGN_DIR / f"{path}.yaml"
+    elif not path.is_file():
+        raise UserError(f"campaign file '{path}' does not exist or is no file; pass a shipped campaign "
+                        f"({', '.join(shipped)}) or an existing YAML file")
+    data = read_yaml(path, "campaign file")
     return from_dict(data, default_name=path.stem, source=str(path))
 
 

@@ -13,9 +13,6 @@ import argparse
 import shlex
 from pathlib import Path
 
-ACTIONS = ("run", "status", "show", "list")
-
-
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "campaign", help="run a study (a campaign file: grid, evaluate, report steps) as one resumable command",

@@ -41,9 +41,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from bench.errors import BenchWarning, UserError
+from bench.io import read_yaml
 from bench.paths import shown_path
 
 GRID_DIR = Path(__file__).resolve().parent.parent / "grids"
@@ -156,12 +155,7 @@ def load_grid(name_or_path: str | Path) -> Grid:
     if not path.is_file():
         raise UserError(f"grid file '{path}' does not exist; pass a shipped grid name "
                         f"({', '.join(shipped_grids())}) or an existing YAML file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UserError(f"grid file '{path}' is not valid YAML ({first}); fix the file") from None
-    return from_dict(data, name=name or path.stem, source=str(path))
+    return from_dict(read_yaml(path, "grid file"), name=name or path.stem, source=str(path))
 
 
 def from_dict(data: Any, name: str, source: str = "") -> Grid:

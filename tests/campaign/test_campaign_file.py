@@ -110,3 +110,31 @@ def test_unknown_campaigns_and_steps_are_named_with_the_closest_ones(tmp_path, c
         err = capsys.readouterr().err
         assert err.startswith("error: ") and len(err.splitlines()) == 1 and message in err, err
     assert not (tmp_path / "root").exists()
+
+
+def test_a_step_that_fails_stops_the_campaign_and_is_not_recorded(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    path = _write(tmp_path, "steps:\n  - kind: evaluate\n    runs: results/none\n    report_dir: reports/e\n"
+                            "  - kind: report\n    runs: results/none\n    report_dir: reports/r\n")
+    (tmp_path / "root/results/none").mkdir(parents=True)  # no run folder under runs: a UserError of evaluate
+    assert main(["campaign", "run", path, "--root", "root", "--quiet"]) == 2
+    assert capsys.readouterr().err == ("error: campaign c, step 'evaluate': no run folders (no manifest.json) under "
+                                       "'root/results/none'; point runs at the folder `bench train --out` wrote\n")
+    failed = tmp_path / "root/results/none/Pendulum-v1/ppo/seed0"  # only a failed run: evaluate exits 1
+    failed.mkdir(parents=True)
+    (failed / "manifest.json").write_text('{"schema": 1, "env": "Pendulum-v1", "algo": "ppo", "seed": 0, '
+                                          '"status": "failed"}')
+    assert main(["campaign", "run", path, "--root", "root", "--quiet"]) == 1
+    captured = capsys.readouterr()
+    assert captured.err.splitlines()[-1] == ("error: campaign c: step evaluate ended with exit status 1; fix what it "
+                                             "says above and rerun `bench campaign run c` (finished steps are skipped)")
+    assert "step report" not in captured.out and not (tmp_path / "root/campaign-c.json").exists()
+    assert main(["campaign", "status", path, "--root", "root"]) == 0
+    assert [line.split()[:2] for line in capsys.readouterr().out.splitlines()] == [["evaluate", "left"],
+                                                                                   ["report", "left"]]
+
+
+def test_a_campaign_file_that_is_not_yaml_is_one_line(tmp_path, capsys):
+    assert main(["campaign", "show", _write(tmp_path, "steps: [\n")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: campaign file '{tmp_path}/c.yaml' is not valid YAML (") and len(err.splitlines()) == 1
