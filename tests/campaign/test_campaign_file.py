@@ -2,12 +2,17 @@
 step names and settings are one error line naming what to fix, with nothing written."""
 
 import shlex
+from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from bench.campaign.spec import load_campaign, shipped_campaigns
 from bench.cli import build_parser, main
 from bench.grid.spec import load_grid
+from bench.io import read_json
+
+ROOT = Path(__file__).resolve().parents[2]
 
 STEP = "  - name: train\n    kind: grid\n    grid: smoke\n    out: results/s\n"
 
@@ -24,7 +29,7 @@ def test_the_shipped_campaigns_are_the_studies_and_each_step_parses_as_its_comma
     for name in shipped_campaigns():
         c = load_campaign(name)
         assert c.name == name and c.description and c.steps
-        for step, argv in c.commands(parser, root=__import__("pathlib").Path(".")):
+        for step, argv in c.commands(parser, root=Path(".")):
             args = build_parser().parse_args(argv)  # the command's own parser takes the step as it is
             assert args.command == step.kind == argv[0]
             if step.kind == "grid":
@@ -138,3 +143,30 @@ def test_a_campaign_file_that_is_not_yaml_is_one_line(tmp_path, capsys):
     assert main(["campaign", "show", _write(tmp_path, "steps: [\n")]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"error: campaign file '{tmp_path}/c.yaml' is not valid YAML (") and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("name", shipped_campaigns())
+def test_a_shipped_campaign_at_the_repository_root_names_the_committed_study(name, monkeypatch):
+    """With root `.`, every step's outputs are committed files, each grid step resolves to the cells its
+    committed grid.json records, and each evaluate step's committed table holds the runs of the grid
+    steps before it (and no others)."""
+    from bench.campaign.run import outputs
+    from bench.commands.campaign import step_parser
+    from bench.commands.grid import resolve_grid
+
+    monkeypatch.chdir(ROOT)
+    parser, parse = step_parser(name)
+    trained = []
+    for step, argv in load_campaign(name).commands(parser, Path(".")):
+        args = parse(step, argv)
+        assert all(p.is_file() for p in outputs(step, args)), (step.name, outputs(step, args))
+        if step.kind == "grid":
+            grid, recorded = resolve_grid(args), read_json(Path(args.out) / "grid.json")["grid"]
+            assert (list(grid.envs), list(grid.algos), list(grid.seeds), grid.timesteps, grid.preset) == (
+                recorded["envs"], recorded["algos"], recorded["seeds"], recorded["timesteps"], recorded["preset"])
+            trained.append(Path(args.out))
+        if step.kind == "evaluate":
+            run_dirs = pd.read_csv(Path(args.report_dir) / "episodes.csv")["run_dir"].unique()
+            under = [t for t in trained if t.is_relative_to(args.runs)]  # what the step's runs folder holds
+            owners = [[t for t in under if Path(r).is_relative_to(t)] for r in run_dirs]
+            assert all(len(o) == 1 for o in owners) and {o[0] for o in owners} == set(under), step.name
