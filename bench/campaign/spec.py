@@ -47,8 +47,9 @@ PATHS = ("out", "report_dir", "runs", "episodes_table")
 #: the command's options a campaign decides itself, with where to say them instead
 REFUSED = {"help": "", "status": "use `bench campaign status`", "tables": "the grid step writes them",
            "force": "rerun a step with `bench campaign run NAME --only STEP`",
-           "resume": "a campaign always resumes", "allow_dirty": "pass --allow-dirty to `bench campaign run`",
-           "quiet": "pass --quiet to `bench campaign run`", "synthetic": ""}
+           "resume": "a campaign always resumes",
+           "allow_dirty": "run the campaign with `bench campaign run NAME --allow-dirty`",
+           "quiet": "run the campaign with `bench campaign run NAME --quiet`", "synthetic": ""}
 STEP_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 TOP_KEYS = {"name", "description", "steps"}
 

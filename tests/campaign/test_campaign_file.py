@@ -15,6 +15,8 @@ from bench.io import read_json
 ROOT = Path(__file__).resolve().parents[2]
 
 STEP = "  - name: train\n    kind: grid\n    grid: smoke\n    out: results/s\n"
+ONE = "steps:\n" + STEP  # a campaign of one grid step
+ABLATION = ONE.replace("smoke", "cto-rl-ablation")
 
 
 def _write(tmp_path, text: str) -> str:
@@ -75,18 +77,18 @@ def test_list_names_each_shipped_campaign_with_its_step_count(capsys):
     ("steps:\n  - kind: evaluate\n    runs: r\n", "step 'evaluate' (evaluate) needs 'report_dir'; add it"),
     ("description: x\n", "needs 'steps': a list of steps"),
     ("stpes: []\n", "has unknown key 'stpes'; its keys are description, name, steps"),
-    ("steps:\n" + STEP + "    wrokers: 2\n", "campaign c, step 'train' has unknown setting 'wrokers' (its kind is grid); "
-                               "bench grid's settings: grid, variant"),
-    ("steps:\n" + STEP + "    force: true\n", "has setting 'force' (its kind is grid); rerun a step with "
-                                "`bench campaign run NAME --only STEP`"),
-    ("steps:\n" + STEP + "    workers: two\n", "campaign c, step 'train': `bench grid --grid smoke --out root/results/s --workers two` does "
-                                  "not parse (argument --workers: invalid int value: 'two')"),
-    ("steps:\n" + STEP + "    timesteps: 0\n", "campaign c, step 'train': 'timesteps' in grid"),
-    ("steps:\n" + STEP.replace("results/s", "/abs/s"), "'out' must be a path relative to the repository root"),
-    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation"), "grid cto-rl-ablation is a set of variants"),
-    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation") + "    variant: rsj\n", "has no variant 'rsj'; use one of ppo"),
-    ("steps:\n" + STEP.replace("smoke", "cto-rl-ablation") + "    variants: all\n", "'out' must contain {variant}"),
-    ("steps:\n" + STEP + STEP, "has two steps named 'train'; give each step its own name"),
+    (ONE + "    wrokers: 2\n", "campaign c, step 'train' has unknown setting 'wrokers' (its kind is grid); "
+                                "bench grid's settings: grid, variant"),
+    (ONE + "    force: true\n", "has setting 'force' (its kind is grid); rerun a step with "
+                                 "`bench campaign run NAME --only STEP`"),
+    (ONE + "    workers: two\n", "campaign c, step 'train': `bench grid --grid smoke --out root/results/s --workers "
+                                  "two` does not parse (argument --workers: invalid int value: 'two')"),
+    (ONE + "    timesteps: 0\n", "campaign c, step 'train': 'timesteps' in grid"),
+    (ONE.replace("results/s", "/abs/s"), "'out' must be a path relative to the repository root"),
+    (ABLATION, "grid cto-rl-ablation is a set of variants"),
+    (ABLATION + "    variant: rsj\n", "has no variant 'rsj'; use one of ppo"),
+    (ABLATION + "    variants: all\n", "'out' must contain {variant}"),
+    (ONE + STEP, "has two steps named 'train'; give each step its own name"),
     ("steps:\n  - kind: grid\n    grid: smoek\n    out: o\n", "unknown grid 'smoek': did you mean smoke,"),
 ])
 def test_a_bad_campaign_file_is_one_error_line_and_writes_nothing(tmp_path, capsys, text, message):
