@@ -18,6 +18,8 @@
 # and reports/cto-rl/seed0/ from the same three (under reports/cto-rl/seed0/) when only the seed-0 cells
 # were trained, plus the speed to success:
 #   python -m bench.ctorl.speed --runs results/cto-rl/campaign --heights 0:0.4:0.05 --episodes 20 --out reports/cto-rl/seed0/speed
+# The grid, evaluate and report steps are the campaign bench/campaigns/cto-rl-campaign.yaml (`bench campaign
+# run cto-rl-campaign`; `bench campaign show cto-rl-campaign --root .` prints the committed run's commands).
 # The ablation beside it: bench/grids/cto-rl-ablation.yaml.
 description: CTO-RL campaign, cto-rl vs ppo on LaikagoJumpUp-v0 and LaikagoHurdle-v0, 3 seeds x 1 M steps (issue 9)
 envs: [LaikagoJumpUp-v0, LaikagoHurdle-v0]

@@ -26,7 +26,7 @@ def _write(tmp_path, text: str) -> str:
 
 
 def test_the_shipped_campaigns_are_the_studies_and_each_step_parses_as_its_command():
-    assert {"cto-rl-ablation", "paper-pg"} <= set(shipped_campaigns())
+    assert {"cto-rl-ablation", "cto-rl-campaign", "paper-pg", "paper-tpe"} <= set(shipped_campaigns())
     parser = build_parser()
     for name in shipped_campaigns():
         c = load_campaign(name)
@@ -100,7 +100,7 @@ def test_a_bad_campaign_file_is_one_error_line_and_writes_nothing(tmp_path, caps
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["campaign", "run", "cto-rl-ablaton"], "unknown campaign 'cto-rl-ablaton': did you mean cto-rl-ablation?"),
+    (["campaign", "run", "cto-rl-ablaton"], "unknown campaign 'cto-rl-ablaton': did you mean cto-rl-ablation,"),
     (["campaign", "status", "paper-pg", "--root", "ROOT"], None),
     (["campaign", "run", "paper-pg", "--only", "trian"], "campaign paper-pg has no step 'trian'; did you mean train"),
     (["campaign", "run", "paper-pg", "--from", "nope"], "has no step 'nope'; use one of train, report, train-tuned"),
