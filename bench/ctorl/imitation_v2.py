@@ -39,8 +39,8 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
   ``stop_near``).
 * **Options**: ``residual`` (the env gets ``clip(a_ref + a)``; with ``residual_scale`` s,
   ``clip(a_ref + s a)`` while the reference runs: PPO's initial exploration noise, std 0.37 at
-  ``log_std_init`` -1, takes the pass3 references from 62/64 to 0/64 successes from the spot, so a
-  residual policy must explore at the references' tolerance), ``reset_height`` / ``reset_x`` (fix the
+  ``log_std_init`` -1, takes the pass3 references from 73/80 to 0/80 successes from the spot
+  (results/cto-rl-v2/noise-gate), so a residual policy must explore at the references' tolerance), ``reset_height`` / ``reset_x`` (fix the
   task at *training* resets, for single-stage pilots; evaluation keeps the env's task), ``stages``
   (the stage heights used as references, e.g. ``(0.3, 0.4)``; a block takes the lowest listed stage at
   or above its height: fewer, more general references),
