@@ -2,8 +2,9 @@
 paper-cto-rl), paper 001 (TPE on BipedalWalker, paper-tpe), paper 002 (VPG/TRPO/PPO on MuJoCo,
 paper-pg).  Called "seed" plus their number they read like random seeds (results/seed001-tuned/
 .../seed1/), so no text of the suite outside results/ and reports/ says so any more; those two hold
-committed outputs, kept byte for byte, and the folder, preset and search-space names (seed001,
-seed001_ppo) keep their old names (docs/usage.md, "The studies")."""
+committed outputs, kept byte for byte; the folder and script names (seed001) and the old preset
+and search-space names (seed001, seed001_ppo: aliases of paper-tpe, paper-tpe_ppo) stay (docs/usage.md,
+"The studies")."""
 
 from __future__ import annotations
 

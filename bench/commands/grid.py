@@ -39,7 +39,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    defaults=dict.fromkeys(("timesteps", "preset", "backend")),
                    default_help={"backend": "default: the grid's"},
                    help={"timesteps": "budget per run for every cell (override the grid's)",
-                         "preset": "hyperparameter preset (override the grid's)",
+                         "preset": "hyperparameter preset (override the grid's; bench list names them)",
                          "overrides": "hyperparameter override applied to every algorithm that has the key"})
     p.add_argument("--episodes", type=int, default=None, help="test episodes per model (override the grid's)")
     add_spec_flags(p, ["eval_freq"], help={"eval_freq": "steps between evaluations (override the grid's)"})
@@ -145,6 +145,7 @@ def recorded_grid(out: Path, asked, explicit: bool):
     """``--status`` / ``--tables`` on a folder: the grid its grid.json records.  Without an explicit
     grid (no --grid or one-off flags) that recorded grid is used; with one that names other cells,
     one error line (the folder holds another grid)."""
+    from bench.config import canonical_preset
     from bench.errors import UserError
     from bench.grid.spec import KEYS, from_dict
     from bench.grid.state import GRID_MANIFEST, read_grid_manifest
@@ -163,7 +164,9 @@ def recorded_grid(out: Path, asked, explicit: bool):
         return recorded
     same = ("envs", "algos", "seeds", "timesteps", "budgets", "preset", "backend", "overrides", "algo_overrides",
             "smoke_overrides", "eval", "test_episodes")
-    a, r = asked.to_dict(), recorded.to_dict()
+    # a preset by its old name (bench.config.PRESET_ALIASES) is the same preset: results/seed002/grid.json
+    # records seed002, the grid file paper-pg says paper-pg
+    a, r = ({**g.to_dict(), "preset": canonical_preset(g.preset)} for g in (asked, recorded))
     differ = [k for k in same if a[k] != r[k]]
     if differ:
         raise UserError(f"'{out}' holds grid {recorded.name} ({GRID_MANIFEST}), whose {differ[0]} differ from "

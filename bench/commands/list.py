@@ -28,18 +28,28 @@ def list_grids() -> None:
     print("Grids (bench grid NAME; cells = envs x algos x seeds):")
     names = shipped_grids()
     width = max(map(len, names), default=10)
+    grids = {}
     for name in names:
         try:
-            g = load_grid(name)
+            grids[name] = load_grid(name)
         except UserError as exc:
-            print(f"  {name:<{width}} invalid: {exc}")
+            grids[name] = exc
+    preset_width = max((len(g.preset) for g in grids.values() if not isinstance(g, UserError)), default=8)
+    for name, g in grids.items():
+        if isinstance(g, UserError):
+            print(f"  {name:<{width}} invalid: {g}")
             continue
         cells = len(g.envs) * len(g.algos) * len(g.seeds)
-        print(f"  {name:<{width}} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<8} {g.description}")
+        print(f"  {name:<{width}} {cells:>3} cells {g.total_steps():>12,} steps  preset {g.preset:<{preset_width}} "
+              f"{g.description}")
         print(f"  {'':<{width}} envs {', '.join(g.envs)}; algos {', '.join(g.algos)}; seeds {len(g.seeds)}")
         if g.variants:  # an ablation: each variant its own grid (bench grid --variant NAME)
             print(f"  {'':<{width}} variants (--variant NAME, each into its own --out): {', '.join(g.variants)}")
-    print("Old names, still accepted (deprecated): " + ", ".join(f"{old} = {new}" for old, new in ALIASES.items()))
+    print("Old names, still accepted (deprecated): " + _pairs(ALIASES))
+
+
+def _pairs(aliases: dict[str, str]) -> str:
+    return ", ".join(f"{old} = {new}" for old, new in aliases.items())
 
 
 def list_spaces() -> None:
@@ -48,20 +58,22 @@ def list_spaces() -> None:
     import yaml
 
     from bench.registry import ALGOS
-    from bench.tune.space import packaged_spaces, space_resource
+    from bench.tune.space import packaged_spaces, space_aliases, space_resource
 
     print("Search spaces (bench tune --algo A uses A's default; --space NAME layers another):")
+    width = max(map(len, packaged_spaces()), default=12)
     for name in packaged_spaces():
         data = yaml.safe_load(space_resource(name).read_text()) or {}
         users = [a.name for a in ALGOS.values() if a.space_name == name]
         role = f"default of {', '.join(users)}" if users else ("replaces" if data.get("replace") else "layers over")
         if not users:
             role += f" {data.get('algo')}'s default"
-        print(f"  {name:<12} {role}: {', '.join(data.get('space') or {})}")
+        print(f"  {name:<{width}} {role}: {', '.join(data.get('space') or {})}")
+    print("Old names, still accepted: " + _pairs(space_aliases()))
 
 
 def run(args) -> int:
-    from bench.config import available_presets, load_preset, resolve_hyperparams, resolve_with_sources
+    from bench.config import PRESET_ALIASES, available_presets, load_preset, resolve_hyperparams, resolve_with_sources
     from bench.errors import UserError
     from bench.registry import ALGOS, ENVS, get_algo, get_env
 
@@ -106,7 +118,9 @@ def run(args) -> int:
         defaults = ", ".join(f"{k}={schema[k][1]}" for k in keys)
         print(f"  {a.name:<8} {a.kind:<10} {a.class_path:<24} {a.description}")
         print(f"         {defaults}")
-    print("\nPresets:")
+    print("\nPresets (bench train --preset NAME):")
+    width = max(map(len, available_presets()))
     for name in available_presets():
-        print(f"  {name:<8} {load_preset(name).get('description', '')}")
+        print(f"  {name:<{width}} {load_preset(name).get('description', '')}")
+    print("  old names, still accepted: " + _pairs(PRESET_ALIASES))
     return 0

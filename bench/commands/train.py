@@ -7,7 +7,7 @@ import argparse
 
 def add_parser(sub) -> argparse.ArgumentParser:
     from bench.commands.flags import add_spec_flags
-    from bench.config import available_presets
+    from bench.config import PRESET_ALIASES, available_presets
 
     p = sub.add_parser(
         "train", help="train an algorithm on an environment into run folders",
@@ -20,7 +20,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="parallel processes for --seeds (1 torch thread each)")
     add_spec_flags(p, defaults={"timesteps": None},  # the other fields
                    default_help={"timesteps": "default: n_timesteps of an rl-zoo3 {hyperparams_file} file"},
-                   help={"preset": f"hyperparameter preset: {', '.join(available_presets())}; see `bench list`"})
+                   help={"preset": f"hyperparameter preset: {', '.join(available_presets())} (old names "
+                                   f"{', '.join(f'{o} = {n}' for o, n in PRESET_ALIASES.items())}); "
+                                   f"see `bench list`"})
     p.set_defaults(func=run)
     return p
 

@@ -63,11 +63,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--objective-window", type=int, default=3,
                    help="the objective averages this many last evaluations (default 3)")
     add_spec_flags(p, ["preset", "eval_freq", "eval_episodes"],
-                   help={"preset": "hyperparameter preset under the sampled values",
+                   help={"preset": "hyperparameter preset under the sampled values (bench list names them)",
                          "eval_freq": "steps between evaluations; must divide {timesteps} (default: timesteps / 10)",
                          "eval_episodes": "episodes per evaluation (default: the env's)"})
     p.add_argument("--space", type=Path, default=None,
-                   help="YAML search space (a file, or a packaged space by name such as seed001_ppo) layered over the algorithm's studies/<search_space>.yaml (replace: true to start empty)")
+                   help="YAML search space (a file, or a packaged space by name such as paper-tpe_ppo, old name seed001_ppo; bench list --spaces) layered over the algorithm's studies/<search_space>.yaml (replace: true to start empty)")
     add_spec_flags(p, ["overrides", "out"], help={
         "overrides": "fix a hyperparameter in every trial (removes it from the space); repeatable",
         "out": "run folders go to <out>/<env>/<algo>/tune-<study>/trial<N>/seed<k> (default: <output root>/results); "

@@ -21,7 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench.config.presets import DEFAULT_PRESET, PRESET_DIR, available_presets, load_preset, preset_layers  # noqa: F401
+from bench.config.presets import ALIASES as PRESET_ALIASES  # noqa: F401
+from bench.config.presets import (DEFAULT_PRESET, PRESET_DIR, available_presets, canonical_preset, load_preset,  # noqa: F401
+                                  preset_layers)
 from bench.config.ranges import (BUDGET_LIMITS, MAX_EPISODES, MAX_STEPS, RANGES, Range, check_budget,  # noqa: F401
                                  check_range)
 from bench.config.schema import (ACTIVATIONS, SUITE_KEYS, algo_schema, coerce_value, parse_set,  # noqa: F401

@@ -1,9 +1,9 @@
 # Paper 002 (VPG/TRPO/PPO on MuJoCo; formerly grid seed002): VPG, TRPO, PPO on three MuJoCo tasks with
-# the paper's Tables 1-3 translated to SB3 (preset seed002: preset names are unchanged). Budget from issue 13: 5 seeds, >= 300k environment steps per run.
+# the paper's Tables 1-3 translated to SB3 (preset paper-pg, formerly seed002). Budget from issue 13: 5 seeds, >= 300k environment steps per run.
 description: paper 002, VPG/TRPO/PPO on MuJoCo (HalfCheetah-v5, Hopper-v5, Walker2d-v5)
 envs: [HalfCheetah-v5, Hopper-v5, Walker2d-v5]
 algos: [vpg, trpo, ppo]
 seeds: 0-4
 timesteps: 300000
-preset: seed002
+preset: paper-pg
 test_episodes: 10

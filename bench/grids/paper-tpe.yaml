@@ -1,5 +1,5 @@
 # Paper 001 (TPE on BipedalWalker; formerly grid seed001): PPO, A2C, SAC, TD3 on BipedalWalker-v3 with
-# the paper's Table 1 (preset seed001: preset names are unchanged).
+# the paper's Table 1 (preset paper-tpe, formerly seed001).
 # Budgets from issue 13: on-policy >= 1M steps, off-policy >= 300k steps, >= 3 seeds.
 description: paper 001, TPE on BipedalWalker (PPO, A2C, SAC, TD3 on BipedalWalker-v3, Table 1 hyperparameters)
 envs: [BipedalWalker-v3]
@@ -9,5 +9,5 @@ timesteps: 1000000
 budgets:
   BipedalWalker-v3/sac: 300000
   BipedalWalker-v3/td3: 300000
-preset: seed001
+preset: paper-tpe
 test_episodes: 10

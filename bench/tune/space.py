@@ -10,7 +10,8 @@ A space file looks like::
       batch_size:    {type: categorical, choices: [32, 64, 128], at_most: n_steps * n_envs}
       net_arch:      {type: categorical, choices: [[64, 64], [256, 256]]}
 
-``--space FILE|NAME`` layers a user file (or a packaged space by name, e.g. ``seed001_ppo``)
+``--space FILE|NAME`` layers a user file (or a packaged space by name, e.g. ``paper-tpe_ppo``:
+paper 001's space for PPO, whose old name ``seed001_ppo`` still works, :func:`packaged_name`)
 over the algorithm's default space
 (``studies/<space>.yaml``, ``<space>`` being the registry entry's ``space_name``;
 the files are package data of the top-level ``studies`` package, so a
@@ -45,6 +46,25 @@ def space_resource(space_name: str):
     from importlib.resources import files
 
     return files("studies").joinpath(f"{space_name}.yaml")
+
+
+def packaged_name(name: str) -> str:
+    """A packaged space's file name (stem) for ``name``.  Spaces made for a preset are named
+    ``<preset>_<algo>`` (``paper-tpe_ppo``: paper 001's PPO space over preset paper-tpe), so a
+    preset's old name (``bench.config.presets.ALIASES``) is that of its spaces too: ``seed001_ppo`` is
+    ``paper-tpe_ppo``.  Any other name comes back as it is."""
+    from bench.config import PRESET_ALIASES
+
+    prefix, sep, rest = name.partition("_")
+    return f"{PRESET_ALIASES[prefix]}_{rest}" if sep and prefix in PRESET_ALIASES else name
+
+
+def space_aliases() -> dict[str, str]:
+    """The old names of the packaged spaces -> their names now (``bench list --spaces``)."""
+    from bench.config import PRESET_ALIASES
+
+    return {f"{old}_{name.partition('_')[2]}": name for old, new in PRESET_ALIASES.items()
+            for name in packaged_spaces() if name.startswith(f"{new}_")}
 
 
 def packaged_spaces() -> list[str]:
@@ -164,10 +184,11 @@ def load_space(algo: str, user_file: Path | None = None) -> Space:
 
     space_name = get_algo(algo).space_name
     layers: list[tuple[Path, dict]] = []
-    if user_file and not Path(user_file).exists() and space_resource(str(user_file)).is_file():
-        # a packaged space by name (e.g. --space seed001_ppo): works from an installed wheel too
-        user = _read(Path(f"studies/{user_file}.yaml"), space_resource(str(user_file)).read_text())
-        user_file = Path(f"studies/{user_file}.yaml")
+    if user_file and not Path(user_file).exists() and space_resource(packaged_name(str(user_file))).is_file():
+        # a packaged space by name (e.g. --space paper-tpe_ppo, or its old name): works from an installed wheel too
+        name = packaged_name(str(user_file))
+        user = _read(Path(f"studies/{name}.yaml"), space_resource(name).read_text())
+        user_file = Path(f"studies/{name}.yaml")
     else:
         user = _read(Path(user_file)) if user_file else None
     if not (user and user.get("replace")):

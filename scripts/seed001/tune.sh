@@ -1,7 +1,7 @@
 #!/bin/sh
 # Paper 001's TPE studies (issue 13): one study per algorithm on BipedalWalker-v3 over exactly the
-# hyperparameters paper 001 tuned (packaged spaces studies/seed001_<algo>.yaml: learning rate,
-# discount, GAE lambda, entropy coefficient, Polyak tau), on top of preset seed001 (its Table 1 for
+# hyperparameters paper 001 tuned (packaged spaces studies/paper-tpe_<algo>.yaml: learning rate,
+# discount, GAE lambda, entropy coefficient, Polyak tau), on top of preset paper-tpe (its Table 1 for
 # everything the space does not sample), 2 tuning seeds per trial (0, 1), 20 trials, median pruning,
 # 2 workers. Each study's best configuration is then retrained on the 3 fresh seeds 2-4 at the full
 # budget of the preset grid (on-policy 1M, off-policy 300k) and tested on the same 10 test episodes
@@ -15,6 +15,9 @@
 # the final test reuses complete final runs and resumes interrupted ones (bench tune --final-test).
 # Run it from a clean worktree of one commit so that every manifest names that commit.
 # ALGOS="ppo a2c" limits it to some studies.
+# It passes the old names of space and preset (seed001_<algo>, seed001: the same files, as
+# bench list shows): the studies record the preset's name, and their summaries and best.yaml print it,
+# so a rerun writes reports/seed001/tune as committed.
 set -eu
 OUT=${OUT:-results/seed001-tune}
 REPORT=${REPORT:-reports/seed001/tune}

@@ -1,6 +1,6 @@
-# Paper 001's search space for SAC on BipedalWalker-v3 (bench tune --algo sac --space seed001_sac):
+# Paper 001's search space for SAC on BipedalWalker-v3 (bench tune --algo sac --space paper-tpe_sac; old name seed001_sac):
 # exactly the hyperparameters paper 001 tuned (learning rate, discount, Polyak tau); everything else
-# comes from the preset (--preset seed001: SB3 class defaults).
+# comes from the preset (--preset paper-tpe: SB3 class defaults).
 # Paper 001 gives no ranges; these are the customary ones, and they contain paper 001's optimum
 # (Table 1: tau 0.168 for SAC, 0.0488 for TD3). The replay buffer is bounded at 300 000 transitions
 # (a trial trains far fewer steps, so nothing is dropped).

@@ -1,6 +1,6 @@
-# Paper 001's search space for A2C on BipedalWalker-v3 (bench tune --algo a2c --space seed001_a2c):
+# Paper 001's search space for A2C on BipedalWalker-v3 (bench tune --algo a2c --space paper-tpe_a2c; old name seed001_a2c):
 # exactly the hyperparameters paper 001 tuned (learning rate, discount, GAE lambda, entropy
-# coefficient); everything else comes from the preset (--preset seed001: SB3 class defaults).
+# coefficient); everything else comes from the preset (--preset paper-tpe: SB3 class defaults).
 # Paper 001 gives no ranges; these are the customary ones (rl-baselines3-zoo's for PPO/A2C), and
 # they contain paper 001's optimum (Table 1).
 algo: a2c
