@@ -16,7 +16,7 @@ def test_list_shows_envs_algos_and_defaults():
     rc, out, _ = bench("list")
     assert rc == 0
     for name in ("BipedalWalker-v3", "HalfCheetah-v5", "Hopper-v5", "Walker2d-v5", "vpg", "trpo", "ppo",
-                 "a2c", "sac", "td3", "seed001", "seed002", "tuned"):
+                 "a2c", "sac", "td3", "paper-tpe", "paper-pg", "tuned", "seed001 = paper-tpe", "seed002 = paper-pg"):
         assert name in out
     rc, out, _ = bench("list", "--algo", "ppo", "--env", "Hopper-v5")
     assert rc == 0 and "learning_rate: 9.80828e-05" in out and "n_steps: 512" in out

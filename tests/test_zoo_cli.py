@@ -40,11 +40,14 @@ def test_list_grids_shows_every_shipped_grid_with_its_size(capsys):
 
 def test_list_spaces_names_the_algorithms_using_each(capsys):
     out = _out(capsys, "list", "--spaces")
-    lines = {ln.split()[0]: ln for ln in out.splitlines()[1:]}
+    lines = {ln.split()[0]: ln for ln in out.splitlines()[1:-1]}
     assert sorted(lines) == packaged_spaces()
+    assert out.splitlines()[-1] == ("Old names, still accepted: seed001_a2c = paper-tpe_a2c, seed001_ppo = "
+                                    "paper-tpe_ppo, seed001_sac = paper-tpe_sac, seed001_td3 = paper-tpe_td3")
+    assert len({len(ln) - len(ln.split(maxsplit=1)[1]) for ln in lines.values()}) == 1  # one name column
     assert "default of sac, tqc: learning_rate, gamma, tau, batch_size, net_arch" in lines["sac"]
     assert "default of ppo, ppo-lstm:" in lines["ppo"] and "policy_delay" in lines["crossq"]
-    assert "replaces ppo's default: learning_rate, gamma, gae_lambda, ent_coef" in lines["seed001_ppo"]
+    assert "replaces ppo's default: learning_rate, gamma, gae_lambda, ent_coef" in lines["paper-tpe_ppo"]
 
 
 def test_list_grids_with_algo_is_one_line_error(capsys):

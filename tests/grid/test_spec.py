@@ -22,13 +22,13 @@ def test_shipped_grids_and_their_budgets():
     assert main_.seeds == (0, 1) and main_.timesteps == 20_000 and main_.smoke_budget
     assert len(main_.specs("x")) == 12
     s1 = load_grid("paper-tpe")
-    assert s1.preset == "seed001" and len(s1.seeds) >= 3 and s1.envs == ("BipedalWalker-v3",)
+    assert s1.preset == "paper-tpe" and len(s1.seeds) >= 3 and s1.envs == ("BipedalWalker-v3",)
     for algo in ("ppo", "a2c"):
         assert s1.budget("BipedalWalker-v3", algo) >= 1_000_000
     for algo in ("sac", "td3"):
         assert s1.budget("BipedalWalker-v3", algo) >= 300_000
     s2 = load_grid("paper-pg")
-    assert s2.preset == "seed002" and len(s2.seeds) >= 5 and set(s2.algos) == {"vpg", "trpo", "ppo"}
+    assert s2.preset == "paper-pg" and len(s2.seeds) >= 5 and set(s2.algos) == {"vpg", "trpo", "ppo"}
     assert all(s2.budget(e, a) >= 300_000 for e in s2.envs for a in s2.algos)
     try:
         s0 = load_grid("paper-cto-rl")
@@ -107,6 +107,26 @@ def test_an_old_grid_name_loads_the_renamed_file_with_one_warning_line(old, new,
     assert captured.out.startswith(f"grid {old} in ") and not (tmp_path / "g").exists()
     assert main(["grid", "--grid", new, "--status", "--out", str(tmp_path / "g")]) == 0
     assert capsys.readouterr().err == ""  # the new name: no warning
+
+
+@pytest.mark.parametrize("grid", ["paper-pg", "seed002"])
+def test_a_committed_grid_record_with_the_old_preset_name_is_the_same_grid(grid, tmp_path, capsys):
+    """results/seed002/grid.json records preset seed002, the grid file says paper-pg (the same preset,
+    bench.config.PRESET_ALIASES): --status and --tables on that folder take the grid by either name."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    recorded = Path(__file__).resolve().parents[2] / "results" / "seed002" / "grid.json"
+    assert json.loads(recorded.read_text())["grid"]["preset"] == "seed002"
+    (tmp_path / "g").mkdir()
+    shutil.copy(recorded, tmp_path / "g" / "grid.json")
+    assert main(["grid", "--grid", grid, "--status", "--out", str(tmp_path / "g")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"grid {grid} in ") and out[-1].startswith("done 0, running 0, failed 0, left 45 of 45 cells")
+    # another preset is another grid still
+    assert main(["grid", "--grid", grid, "--preset", "tuned", "--status", "--out", str(tmp_path / "g")]) == 2
+    assert "whose preset differ from the grid asked for ('paper-pg', not 'tuned')" in capsys.readouterr().err
 
 
 def test_non_positive_budget_flag(capsys, tmp_path):

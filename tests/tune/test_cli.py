@@ -13,7 +13,7 @@ import yaml
 from bench.cli import main
 from bench.tune.study import counts, open_study
 
-from tune_helpers import tune_args
+from tune_helpers import REPO, tune_args
 
 ALGOS = ["vpg", "trpo", "ppo", "a2c", "sac", "td3", "tqc", "crossq", "ppo-lstm"]
 
@@ -220,6 +220,37 @@ def test_bad_numbers(tmp_path, capsys, flag, value, message):
     assert main(args) == 2
     assert _err(capsys) == message
     assert not (tmp_path / "results").exists()
+
+
+def test_unknown_preset_or_space_lists_the_names_now(tmp_path, capsys):
+    assert main(tune_args(tmp_path, "ppo", 2, 200, "--preset", "paper-tp")) == 2
+    assert _err(capsys) == ("error: unknown preset 'paper-tp': did you mean 'paper-tpe'? choose one of paper-pg, "
+                            "paper-tpe, sb3, tuned")
+    assert main(tune_args(tmp_path, "ppo", 2, 200, "--space", "seed01_ppo")) == 2
+    msg = _err(capsys)
+    assert "search-space file 'seed01_ppo' does not exist" in msg and "paper-tpe_ppo" in msg and "seed001" not in msg
+    assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("space, preset", [("paper-tpe_sac", "paper-tpe"), ("seed001_sac", "seed001")])
+def test_the_committed_tune_command_continues_its_study_by_either_name(tmp_path, capsys, space, preset):
+    """scripts/seed001/tune.sh's command for SAC on a copy of results/seed001-tune/studies.journal, with
+    the space and preset by their names now or their old ones: the same study (no trial to run), and
+    its best file as committed in reports/seed001/tune/ (its recorded preset: seed001)."""
+    import shutil
+
+    shutil.copy(REPO / "results" / "seed001-tune" / "studies.journal", tmp_path / "s.journal")
+    assert main(["tune", "--algo", "sac", "--env", "BipedalWalker-v3", "--space", space, "--preset", preset,
+                 "--seeds-per-trial", "2", "--trials", "20", "--workers", "2", "--timesteps", "30000",
+                 "--eval-freq", "6000", "--storage", str(tmp_path / "s.journal"), "--out", str(tmp_path / "out"),
+                 "--report-dir", str(tmp_path / "rep")]) == 0
+    assert "this run: 0 complete, 0 pruned, 0 failed" in capsys.readouterr().out
+    best = yaml.safe_load((tmp_path / "rep" / "sac-BipedalWalker-v3" / "best.yaml").read_text())
+    committed = yaml.safe_load((REPO / "reports" / "seed001" / "tune" / "sac-BipedalWalker-v3" / "best.yaml").read_text())
+    assert best["preset"] == "seed001" and (best["trial"], best["hyperparams"]) == (committed["trial"],
+                                                                                   committed["hyperparams"])
+    assert not list((tmp_path / "out").rglob("manifest.json"))  # nothing trained
 
 
 def test_unreachable_storage(tmp_path, capsys):

@@ -62,7 +62,12 @@ def test_installed_copy_loads_every_space_and_answers_tune_help(wheel, tmp_path)
     code = ("import bench, studies; from bench.registry import ALGOS; from bench.tune.space import load_space; "
             "from bench.tune.storage import default_journal; "
             "assert bench.__file__.startswith(%r), bench.__file__; "
-            "print(sorted(a for a in ALGOS if load_space(a).params)); print(default_journal())" % str(site))
+            "print(sorted(a for a in ALGOS if load_space(a).params)); print(default_journal()); "
+            # a preset and a space by their old names (bench.config.PRESET_ALIASES) from the installed copy
+            "from pathlib import Path; from bench.config import available_presets, resolve_hyperparams as r; "
+            "print(available_presets(), r('td3', 'BipedalWalker-v3', 'seed001') == r('td3', 'BipedalWalker-v3', "
+            "'paper-tpe'), load_space('ppo', Path('seed001_ppo')).to_dict() == "
+            "load_space('ppo', Path('paper-tpe_ppo')).to_dict())" % str(site))
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "BENCH_HOME")}
     env["PYTHONPATH"] = str(site)
     run = tmp_path / "cwd"
@@ -70,7 +75,8 @@ def test_installed_copy_loads_every_space_and_answers_tune_help(wheel, tmp_path)
     proc = subprocess.run([sys.executable, "-c", code], cwd=run, env=env, capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    algos, journal = proc.stdout.strip().splitlines()
+    algos, journal, names = proc.stdout.strip().splitlines()
+    assert names == "['paper-pg', 'paper-tpe', 'sb3', 'tuned'] True True"
     assert algos == str(sorted(ALGOS))
     assert journal == "runs/studies/bench.journal"  # under the output root, not beside the package
     proc = subprocess.run([sys.executable, "-m", "bench", "tune", "--help"], cwd=run, env=env,

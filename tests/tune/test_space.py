@@ -107,8 +107,9 @@ def test_bad_space_files_are_one_line_errors(tmp_path, content, message):
 
 def test_missing_space_file(tmp_path):
     with pytest.raises(UserError, match="does not exist; pass an existing YAML file to space or a packaged "
-                                        "search-space name .*seed001_ppo"):
+                                        "search-space name .*paper-tpe_ppo") as err:
         load_space("ppo", tmp_path / "nope.yaml")
+    assert "seed001" not in str(err.value)  # the names now, not the old ones
 
 
 @pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3"])
@@ -124,6 +125,48 @@ def test_seed001_spaces_by_name_are_exactly_seed001s_parameters_and_hold_its_opt
     assert space.fixed == ({"buffer_size": 300000} if algo in ("sac", "td3") else {})
     with pytest.raises(UserError, match="is for algo 'ppo', not 'sac'"):
         load_space("sac", Path("seed001_ppo"))
+
+
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3"])
+def test_an_old_space_name_loads_the_same_file_as_its_new_name(algo):
+    """Paper 001's spaces are paper-tpe_<algo> (named after their preset, <preset>_<algo>); the old names
+    seed001_<algo> follow the preset's old name (bench.config.PRESET_ALIASES) to the same file."""
+    from pathlib import Path
+
+    from bench.tune.space import packaged_name, packaged_spaces, space_aliases
+
+    old, new = load_space(algo, Path(f"seed001_{algo}")), load_space(algo, Path(f"paper-tpe_{algo}"))
+    assert old.to_dict() == new.to_dict() and old.sources == new.sources == [f"studies/paper-tpe_{algo}.yaml"]
+    assert packaged_name(f"seed001_{algo}") == f"paper-tpe_{algo}" and packaged_name(algo) == algo
+    assert f"paper-tpe_{algo}" in packaged_spaces() and not any(n.startswith("seed") for n in packaged_spaces())
+    assert space_aliases()[f"seed001_{algo}"] == f"paper-tpe_{algo}"
+
+
+def test_the_committed_studies_resolve_their_old_preset_and_space_names_as_recorded(tmp_path):
+    """results/seed001-tune/studies.journal (read from a copy: opening a journal may write beside it):
+    each study's recorded space is what its old and its new space name load, and its best file, resolved
+    through its recorded preset seed001, holds the hyperparameters committed in reports/seed001/tune/."""
+    import shutil
+    from pathlib import Path
+
+    from bench.tune.report import best_file_data
+    from bench.tune.storage import open_storage
+
+    root = Path(__file__).resolve().parents[2]
+    shutil.copy(root / "results" / "seed001-tune" / "studies.journal", tmp_path / "s.journal")
+    storage = open_storage(str(tmp_path / "s.journal"))
+    names = sorted(s.study_name for s in optuna.get_all_study_summaries(storage))
+    assert names == [f"{a}-BipedalWalker-v3" for a in ("a2c", "ppo", "sac", "td3")]
+    for name in names:
+        study = optuna.load_study(study_name=name, storage=storage)
+        algo = study.user_attrs["algo"]
+        assert study.user_attrs["preset"] == "seed001"
+        assert study.user_attrs["space"] == load_space(algo, Path(f"seed001_{algo}")).to_dict() \
+            == load_space(algo, Path(f"paper-tpe_{algo}")).to_dict()
+        committed = yaml.safe_load((root / "reports" / "seed001" / "tune" / name / "best.yaml").read_text())
+        data = best_file_data(study)
+        assert (data["preset"], data["trial"]) == ("seed001", committed["trial"])
+        assert data["hyperparams"] == committed["hyperparams"]
 
 
 def test_tune_figures_use_the_suite_style_and_say_what_they_show(tmp_path):
