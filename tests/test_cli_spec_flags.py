@@ -52,7 +52,7 @@ def test_every_runspec_field_has_a_train_flag_or_is_excluded_with_a_reason():
     ("train", "--threads", "threads", int, 1, None, None),
     ("train", "--preset", "preset", str, "tuned", None, None),
     ("train", "--backend", "backend", str, "sb3", ("sb3", "sbx"), None),
-    ("train", "--track", "track", str, None, ("mlflow",), None),
+    ("train", "--track", "track", str, None, ("mlflow", "wandb"), None),
     ("train", "--tracking-uri", "tracking_uri", str, None, None, "URI"),
     ("train", "--quiet", "quiet", None, False, None, None),
     ("grid", "--timesteps", "timesteps", int, None, None, None),
@@ -197,7 +197,7 @@ def test_no_library_error_names_a_cli_flag():
     ("seed", -1, "seed must be >= 0, got -1"),
     ("torch_threads", 0, "torch_threads must be an integer >= 1 (torch threads of the run), got 0"),
     ("backend", "jax", "unknown backend 'jax'; use one of sb3, sbx"),
-    ("tracking_uri", "x", "tracking_uri needs track mlflow; add track mlflow or leave tracking_uri out"),
+    ("tracking_uri", "x", "tracking_uri needs track mlflow or track wandb; add one or leave tracking_uri out"),
 ])
 def test_a_library_call_names_the_field_not_the_flag(field, value, message, tmp_path):
     from bench.preflight import check_spec
@@ -230,7 +230,7 @@ def test_library_helpers_name_their_setting(tmp_path):
     (["--timesteps", "64", "--threads", "0"],
      "error: --threads must be an integer >= 1 (torch threads of the run), got 0"),
     (["--timesteps", "64", "--tracking-uri", "x"],
-     "error: --tracking-uri needs --track mlflow; add --track mlflow or leave --tracking-uri out"),
+     "error: --tracking-uri needs --track mlflow or --track wandb; add one or leave --tracking-uri out"),
     (["--timesteps", "64", "--set", "lr"],
      "error: --set expects key=value, got 'lr' (e.g. --set learning_rate=3e-4)"),
     (["--timesteps", "64", "--eval-episodes", "20000000"],

@@ -31,7 +31,7 @@ from bench.config.sb3 import LinearSchedule, model_kwargs  # noqa: F401
 
 #: the implementations of an algorithm a run may use (bench.backend) and the experiment trackers (bench.track)
 BACKENDS = ("sb3", "sbx")
-TRACKERS = ("mlflow",)
+TRACKERS = ("mlflow", "wandb")
 
 
 def _setting(help: str, default: Any = dataclasses.MISSING, *, factory: Any = dataclasses.MISSING,
@@ -77,11 +77,13 @@ class RunSpec:
     progress: bool = _setting("show a progress bar", True, help_off="no progress bar")
     torch_threads: int = _setting("torch intra-op threads for a single run", 1)
     track: str | None = _setting("log params, tags, evaluations and the manifest to an experiment tracker "
-                                 "(mlflow: needs `pip install mlflow-skinny`, or -e .[mlflow])",
+                                 "(mlflow: needs `pip install mlflow-skinny`, or -e .[mlflow]; wandb, offline "
+                                 "unless WANDB_MODE says otherwise: needs `pip install wandb`, or -e .[wandb])",
                                  None, choices=TRACKERS)
     tracking_uri: str | None = _setting("{track}'s store: an MLflow URI (sqlite:///..., file:..., http://...) or "
-                                        "a folder (an SQLite store in it); default <runs root>/mlruns", None,
-                                        metavar="URI")
+                                        "a folder (an SQLite store in it), default <runs root>/mlruns; for wandb "
+                                        "the folder of its wandb/ run folders, default $WANDB_DIR or <runs root>",
+                                        None, metavar="URI")
     backend: str = _setting("implementation: sb3 (the registry's SB3 / sb3-contrib class) or sbx (SBX, SB3 in "
                             "JAX: sac, td3, tqc, crossq; needs `pip install sbx-rl`)", "sb3", choices=BACKENDS)
 
