@@ -79,9 +79,7 @@ class MlflowTracker(Tracker):
     name, module, label = "mlflow", "mlflow", "MLflow"
     install = "`pip install mlflow-skinny` (or `pip install -e .[mlflow]`)"
 
-    def __init__(self, spec, run_dir: Path, hp: dict[str, Any], manifest: dict[str, Any]):
-        super().__init__(spec, run_dir, hp, manifest)
-        self.client = None
+    client: Any = None  # the MlflowClient, from start()
 
     @classmethod
     def check_store(cls, spec) -> None:

@@ -54,9 +54,7 @@ class WandbTracker(Tracker):
     name, module, label = "wandb", "wandb", "wandb"
     install = "`pip install wandb` (or `pip install -e .[wandb]`)"
 
-    def __init__(self, spec, run_dir: Path, hp: dict[str, Any], manifest: dict[str, Any]):
-        super().__init__(spec, run_dir, hp, manifest)
-        self.run = None
+    run: Any = None  # the wandb Run, from start()
 
     @classmethod
     def check_store(cls, spec) -> None:
