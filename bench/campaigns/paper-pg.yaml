@@ -1,11 +1,11 @@
 # Paper 002 reproduced (reports/seed002/README.md): VPG, TRPO and PPO on HalfCheetah-v5, Hopper-v5 and
-# Walker2d-v5, 5 seeds x 300k with the paper's hyperparameters (preset seed002), then 3 seeds x 300k
+# Walker2d-v5, 5 seeds x 300k with the paper's hyperparameters (preset paper-pg), then 3 seeds x 300k
 # with public tuned settings (preset tuned). `bench campaign show paper-pg --root .` prints the
 # commands of the committed run (results/seed002, results/seed002-tuned, reports/seed002/); without
 # --root every path lies under runs/campaign/paper-pg/. Not steps (scripts outside the bench command):
 # scripts/seed002/summarize.py (summary.md) and scripts/compare_presets.py for paper 002 (tuned/compare.md).
 name: paper-pg
-description: paper 002, VPG/TRPO/PPO on three MuJoCo tasks, preset seed002 (5 seeds) and tuned (3 seeds), 300k steps
+description: paper 002, VPG/TRPO/PPO on three MuJoCo tasks, preset paper-pg (5 seeds) and tuned (3 seeds), 300k steps
 steps:
   - name: train
     kind: grid

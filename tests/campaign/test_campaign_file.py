@@ -155,6 +155,7 @@ def test_a_shipped_campaign_at_the_repository_root_names_the_committed_study(nam
     from bench.campaign.run import outputs
     from bench.commands.campaign import step_parser
     from bench.commands.grid import resolve_grid
+    from bench.config import canonical_preset
 
     monkeypatch.chdir(ROOT)
     parser, parse = step_parser(name)
@@ -165,7 +166,8 @@ def test_a_shipped_campaign_at_the_repository_root_names_the_committed_study(nam
         if step.kind == "grid":
             grid, recorded = resolve_grid(args), read_json(Path(args.out) / "grid.json")["grid"]
             assert (list(grid.envs), list(grid.algos), list(grid.seeds), grid.timesteps, grid.preset) == (
-                recorded["envs"], recorded["algos"], recorded["seeds"], recorded["timesteps"], recorded["preset"])
+                recorded["envs"], recorded["algos"], recorded["seeds"], recorded["timesteps"],
+                canonical_preset(recorded["preset"]))  # a committed grid.json may name a preset by its old name
             trained.append(Path(args.out))
         if step.kind == "evaluate":
             run_dirs = pd.read_csv(Path(args.report_dir) / "episodes.csv")["run_dir"].unique()
