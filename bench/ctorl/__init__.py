@@ -65,6 +65,8 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "residual_scale": ((float,), 1.0, "v2, with residual: the policy's action is scaled by this while the "
                                       "reference runs (clip(a_ref + scale a)), so exploration noise does not "
                                       "swamp the reference; 1 elsewhere"),
+    "approach_task": ((bool,), True, "v2, approach stop: pay the task reward during the approach too (false: "
+                                     "only w_imi r_app, so running fast or past the spot earns nothing)"),
     "stages": ((list, type(None)), None, "v2: the buffer stages used as references, by height (null = all nine); "
                                          "a block takes the lowest listed stage at or above its height, else "
                                          "the highest listed"),
@@ -84,7 +86,7 @@ VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after", "stages", "residual_scale", "approach", *STOP_KEYS)}
+                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "approach", *STOP_KEYS)}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -191,6 +193,9 @@ def validate(hp: dict[str, Any], env_entry) -> None:
         if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
             raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
                             f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
+    if get("approach") != "stop" and get("approach_task") is not True:
+        raise UserError(f"hyperparameter 'approach_task' applies only with approach: stop (this run has approach: "
+                        f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
     if get("clock") not in CLOCKS:
         raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
                         "fix the value")

@@ -36,7 +36,8 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
   reference start's x, whatever its speed) or ``stop`` (:mod:`bench.ctorl.approach`: a bounded approach
   reward toward the reference's start state, the hand-over only at the start spot at rest, training
   episodes that run past the spot terminated; ``stop_tol``, ``stop_speed``, ``stop_scale``,
-  ``stop_near``).
+  ``stop_near``; ``approach_task`` false: no task reward while approaching, only ``w_imi r_app``, so
+  running fast toward or past the spot earns nothing).
 * **Options**: ``residual`` (the env gets ``clip(a_ref + a)``; with ``residual_scale`` s,
   ``clip(a_ref + s a)`` while the reference runs: PPO's initial exploration noise, std 0.37 at
   ``log_std_init`` -1, takes the pass3 references from 73/80 to 0/80 successes from the spot
@@ -98,6 +99,7 @@ class ImitationV2Params:
     stop_speed: float = 0.3
     stop_scale: float = 1.0
     stop_near: float = 0.5
+    approach_task: bool = True
 
 
 @dataclass
@@ -299,7 +301,8 @@ class ImitationV2(CTOImitation):
         if self.params.approach == "stop" and not self.started:
             r_app, passed = self.approach_reward(), passed_spot(self.spot_error()[0], self._stop)
             failed = self.training and passed
-            reward = w * r_app + (1.0 - w) * task if self.training else reward
+            if self.training:
+                reward = w * r_app + (1.0 - w) * task if self.params.approach_task else w * r_app
             extra = {"r_approach": r_app, "passed_start": passed}
         info = {**info, "r_task": float(r_task), "r_imi": float(r_imi), **terms, **self._ref_info(),
                 "tracking_failed": failed, **extra}

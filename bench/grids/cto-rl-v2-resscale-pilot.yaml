@@ -12,6 +12,10 @@
 #   task: the block-distance curriculum from the spot (`x_curriculum: [0.0, 0.02]`; the spot-start pilot,
 #         bench/grids/cto-rl-v2-spotstart-pilot.yaml, with these two changes): the candidate campaign recipe,
 #         read with the sweep on paper 000's task (`bench evaluate --sweep height=0:0.4:0.05 --episodes 40`).
+#   approach, approach-loose (second round, after spot jumped 20/20 at 0.2 and 0.4 m at 1 M steps and task never
+#         handed over from 0.3 m or farther: it runs to the spot at 1.5-2 m/s and overshoots): task with no task
+#         reward while approaching (`approach_task: false`, only w_imi r_app, whose distance kernel is 3 m long,
+#         `stop_scale: 3.0`); approach-loose also hands over 0.2 m and 0.5 m/s off the spot (`stop_tol`, `stop_speed`).
 #   bench grid --grid cto-rl-v2-resscale-pilot --variant spot --workers 1 --out <runs>/pilot-resscale-spot
 description: pilot, cto-rl (imitation v2 + residual scaled 0.1 + approach stop, CTO v2 buffer, heights U[0, 0.4]), LaikagoJumpUp-v1, seed 0 (issue 28)
 envs: [LaikagoJumpUp-v1]
@@ -37,5 +41,27 @@ variants:
       residual: true
       residual_scale: 0.1
       approach: stop
+      buffer: results/cto-v2/jump_up/pass3/curricular
+      train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}
+  approach:
+    overrides:
+      imitation: v2
+      residual: true
+      residual_scale: 0.1
+      approach: stop
+      approach_task: false
+      stop_scale: 3.0
+      buffer: results/cto-v2/jump_up/pass3/curricular
+      train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}
+  approach-loose:
+    overrides:
+      imitation: v2
+      residual: true
+      residual_scale: 0.1
+      approach: stop
+      approach_task: false
+      stop_scale: 3.0
+      stop_tol: 0.2
+      stop_speed: 0.5
       buffer: results/cto-v2/jump_up/pass3/curricular
       train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}

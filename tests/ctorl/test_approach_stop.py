@@ -81,6 +81,12 @@ def test_approach_reward_peaks_at_the_start_spot_at_rest(make_wrapped):
     _, r, term, _, info = env.step(np.zeros(12))
     assert info["ref_clock"] == -1 and info["r_imi"] == 0.0 and 0.0 < info["r_approach"] <= 1.0 and not term
     assert r == pytest.approx(0.5 * info["r_approach"] + 0.5 * info["r_task"], abs=1e-12)
+    # approach_task false: only w r_app while approaching (the task reward's forward speed earns nothing)
+    alone = make_wrapped(**STOP, approach_task=False, w_imi=0.4)
+    alone.reset(seed=0, options={"height": 0.4, "x": 3.0})
+    _place(alone, -1.0, v=2.6)
+    _, r, _, _, info = alone.step(np.zeros(12))
+    assert info["ref_clock"] == -1 and info["r_task"] != 0.0 and r == pytest.approx(0.4 * info["r_approach"], abs=1e-12)
 
 
 def test_hand_over_fires_at_the_spot_at_rest_and_not_while_running_through(make_wrapped):
@@ -129,6 +135,7 @@ def test_running_past_the_spot_ends_training_episodes_only(make_wrapped):
     ({"approach": "stop", "stop_tol": 0.0}, "'stop_tol' must be a finite number > 0"),
     ({"approach": "stop", "stop_speed": -0.3}, "'stop_speed' must be a finite number > 0"),
     ({"stop_near": 0.3}, "'stop_near' applies only with approach: stop"),
+    ({"approach_task": False}, "'approach_task' applies only with approach: stop"),
     ({"imitation": "v1", "approach": "stop"}, "'approach' is an imitation v2 option"),
 ])
 def test_approach_hyperparameters_are_range_checked(hp, msg):
