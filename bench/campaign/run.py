@@ -22,6 +22,7 @@ import shlex
 from pathlib import Path
 from typing import Callable
 
+from bench.campaign.kinds import command_line, outputs
 from bench.campaign.spec import Campaign, Step
 from bench.errors import CommandFailed, UserError
 
@@ -49,15 +50,6 @@ def read_state(path: Path) -> dict:
     return state
 
 
-def outputs(step: Step, args) -> list[Path]:
-    """The files a finished step leaves, from its parsed arguments."""
-    if step.kind == "grid":
-        report = Path(args.report_dir) if args.report_dir is not None else Path(args.out) / "tables"
-        return [Path(args.out) / "grid.json", report / "episodes.csv"]
-    name = "episodes.csv" if step.kind == "evaluate" else "report.md"
-    return [Path(args.report_dir) / name]
-
-
 def step_status(state: dict, plan: list[tuple[Step, list[str]]], index: int, outs: list[Path]) -> tuple[str, str]:
     """(``done`` | ``stale`` | ``left``, why) of ``plan[index]``."""
     step, argv = plan[index]
@@ -67,7 +59,8 @@ def step_status(state: dict, plan: list[tuple[Step, list[str]]], index: int, out
             return "left", "its outputs exist, but this root has no record of the step"
         return "left", "not run yet"
     if rec.get("argv") != argv:
-        return "stale", f"its settings changed since it ran (was: {shlex.join(['bench', *rec.get('argv', [])])})"
+        was = shlex.join(command_line(rec.get("kind", step.kind), rec.get("argv", [])))
+        return "stale", f"its settings changed since it ran (was: {was})"
     missing = [p for p in outs if not p.exists()]
     if missing:
         return "stale", f"its output {missing[0]} is missing"
@@ -95,10 +88,11 @@ def status_lines(campaign: Campaign, parser, root: Path, parse: Callable) -> lis
 
 
 def show_lines(campaign: Campaign, parser, root: Path, parse: Callable) -> list[str]:
-    """The steps as the ``bench`` commands they run, each after a comment line naming it."""
+    """The steps as the commands they run (``bench ...``, ``python -m bench...``, ``python scripts/...``,
+    ``cp -a``), each after a comment line naming it."""
     lines = [f"# campaign {campaign.name}: {campaign.description}".rstrip(": ")]
     for step, argv, _outs in plan_of(campaign, parser, root, parse):
-        lines += [f"# step {step.name} ({step.kind})", shlex.join(["bench", *argv])]
+        lines += [f"# step {step.name} ({step.kind})", shlex.join(command_line(step.kind, argv))]
     return lines
 
 
@@ -131,7 +125,7 @@ def run_campaign(campaign: Campaign, parser, root: Path, parse: Callable, *, sta
             if not chosen and status == "done":
                 say(f"campaign {campaign.name}: step {step.name}: done, skipped ({why})")
                 continue
-            say(f"campaign {campaign.name}: step {step.name} ({status}): {shlex.join(['bench', *argv])}")
+            say(f"campaign {campaign.name}: step {step.name} ({status}): {shlex.join(command_line(step.kind, argv))}")
             started = now_iso()
             try:
                 args = parse(step, argv + extra(step))

@@ -7,7 +7,8 @@ campaign run cto-rl-ablation``); any other YAML file by its path.  A file::
     description: one line
     steps:
       - name: train                    # optional where the step's kind is unique (it is then its name)
-        kind: grid                     # grid | evaluate | report: the bench command the step runs
+        kind: grid                     # grid | evaluate | report | tune | cto: the bench command the step
+                                       #   runs (module | script | copy: bench.campaign.kinds)
         grid: paper-pg                 # then the command's settings, each named as its flag without
         out: results/seed002           #   the dashes (--report-dir: report_dir), a switch as true
         report_dir: reports/seed002/grid
@@ -36,20 +37,29 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from bench.campaign.kinds import COMMAND_KINDS, OTHER_KINDS
 from bench.errors import UserError
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent.parent / "campaigns"
-KINDS = ("grid", "evaluate", "report")
+KINDS = COMMAND_KINDS + OTHER_KINDS
 #: the settings each kind needs: without them its command would write beside the committed results
-REQUIRED = {"grid": ("grid", "out"), "evaluate": ("runs", "report_dir"), "report": ("runs", "report_dir")}
-#: settings that are paths of the committed layout (put under the run's root)
-PATHS = ("out", "report_dir", "runs", "episodes_table")
+REQUIRED = {"grid": ("grid", "out"), "evaluate": ("runs", "report_dir"), "report": ("runs", "report_dir"),
+            "tune": ("storage",), "cto": ("task",), "module": ("module", "outputs"),
+            "script": ("script", "outputs"), "copy": ("source", "out")}
+#: settings that are paths of the committed layout (put under the run's root; ``storage`` unless a URL)
+PATHS = ("out", "report_dir", "runs", "episodes_table", "storage", "init", "robustness", "starts", "source")
 #: the command's options a campaign decides itself, with where to say them instead
-REFUSED = {"help": "", "status": "use `bench campaign status`", "tables": "the grid step writes them",
+REFUSED = {"help": "", "status": "use `bench campaign status`",
            "force": "rerun a step with `bench campaign run NAME --only STEP`",
            "resume": "a campaign always resumes",
            "allow_dirty": "run the campaign with `bench campaign run NAME --allow-dirty`",
            "quiet": "run the campaign with `bench campaign run NAME --quiet`", "synthetic": ""}
+#: options refused for one kind only
+REFUSED_BY_KIND = {"grid": {"tables": "the grid step writes them"},
+                   **{"cto": {k: "a check that is no step of a study; run it as `bench cto` itself"
+                              for k in ("measure", "replay", "summarize")}}}
+#: a step's key naming the settings that are committed inputs: read from the repository, never rooted
+FROM_REPO = "from_repository"
 STEP_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 TOP_KEYS = {"name", "description", "steps"}
 
@@ -86,7 +96,10 @@ class Campaign:
     def commands(self, parser, root: Path) -> list[tuple[Step, list[str]]]:
         """Each step with its ``bench`` argv (without ``bench``), paths under ``root``, checked against
         its command's parser (``parser.commands[kind]``): an unknown or refused setting is an error."""
-        return [(s, step_argv(self.name, s, parser.commands[s.kind], root)) for s in self.steps]
+        from bench.campaign.kinds import other_argv
+
+        return [(s, step_argv(self.name, s, parser.commands[s.kind], root) if s.kind in COMMAND_KINDS
+                 else other_argv(s, root, lambda r, p, s=s: rooted(r, p, s))) for s in self.steps]
 
 
 def shipped_campaigns() -> list[str]:
@@ -158,14 +171,40 @@ def _steps(item: Any, index: int, kinds: list, where: str) -> list[Step]:
     if missing:
         raise UserError(f"{at} ({kind}) needs '{missing[0]}'; add it (its settings: {', '.join(REQUIRED[kind])} "
                         f"at least)")
-    for key in PATHS:
-        if key in settings:
-            _relative(settings[key], key, at)
-    if kind != "grid":
-        if "variants" in settings:
-            raise UserError(f"{at}: 'variants' belongs to a grid step; remove it from this {kind} step")
-        return [Step(name, name, kind, settings)]
-    return _grid_steps(name, settings, at)
+    from bench.campaign.kinds import check_settings, check_target
+
+    check_settings(Step(name, name, kind, settings), at)
+    repo = settings.get(FROM_REPO) or []
+    if not isinstance(repo, list) or not set(repo) <= set(settings) - {FROM_REPO}:
+        raise UserError(f"{at}: '{FROM_REPO}' must list some of the step's own settings (committed inputs read "
+                        f"from the repository), got {repo!r}; fix it")
+    for key in PATHS + tuple(settings.get("paths") or ()) + ("outputs",):
+        for value in settings.get(key) if isinstance(settings.get(key), list) else [settings.get(key)]:
+            if value is not None and not (key == "storage" and "://" in str(value)):
+                _relative(value, key, at)
+    if kind == "grid":
+        return _grid_steps(name, settings, at)
+    steps = [Step(name, name, kind, settings)] if "variants" not in settings else _variant_steps(name, kind,
+                                                                                                 settings, at)
+    for step in steps:
+        check_target(step, f"{where}, step '{step.name}'")
+    return steps
+
+
+def _variant_steps(name: str, kind: str, settings: dict, at: str) -> list[Step]:
+    """A non-grid step with ``variants: [a, b]``: one step ``<name>/<v>`` per name, ``{variant}`` filled in
+    every setting."""
+    names = settings.pop("variants")
+    if not isinstance(names, list) or not names:
+        raise UserError(f"{at}: 'variants' of a {kind} step must be a list of names; fix it")
+    if "{variant}" not in str(settings):
+        raise UserError(f"{at}: 'variants' needs {{variant}} in a setting (each variant its own folder); fix it")
+
+    def fill(x, v):
+        return [fill(i, v) for i in x] if isinstance(x, list) else str(x).replace("{variant}", v) if isinstance(
+            x, str) else x
+
+    return [Step(f"{name}/{v}", name, kind, {k: fill(x, str(v)) for k, x in settings.items()}) for v in names]
 
 
 def _grid_steps(name: str, settings: dict, at: str) -> list[Step]:
@@ -211,15 +250,18 @@ def step_argv(campaign: str, step: Step, parser, root: Path) -> list[str]:
     at = f"campaign {campaign}, step '{step.name}'"
     flags = {a.option_strings[0][2:].replace("-", "_"): a for a in parser._actions
              if a.option_strings and a.option_strings[0].startswith("--") and a.help != argparse.SUPPRESS}
+    refused = {**REFUSED, **REFUSED_BY_KIND.get(step.kind, {})}
     argv = [step.kind]
     for key, value in step.settings.items():
-        if key in REFUSED or key not in flags:
-            why = REFUSED.get(key) or f"bench {step.kind}'s settings: {', '.join(k for k in flags if k not in REFUSED)}"
+        if key == FROM_REPO:
+            continue
+        if key in refused or key not in flags:
+            why = refused.get(key) or f"bench {step.kind}'s settings: {', '.join(k for k in flags if k not in refused)}"
             raise UserError(f"{at} has {'unknown ' if key not in flags else ''}setting '{key}' "
                             f"(its kind is {step.kind}); {why}")
         action = flags[key]
-        if key in PATHS:
-            value = str(rooted(root, value))
+        if key in PATHS and not (key == "storage" and "://" in str(value)):
+            value = str(rooted(root, value, step))
         if action.nargs == 0:
             if not isinstance(value, bool):
                 raise UserError(f"{at}: '{key}' is a switch; write true or false, not {value!r}")
@@ -233,9 +275,13 @@ def step_argv(campaign: str, step: Step, parser, root: Path) -> list[str]:
     return argv
 
 
-def rooted(root: Path, path: str) -> Path:
-    """A campaign path under the run's root (``.``: the repository's own layout)."""
-    return Path(path) if str(root) == "." else Path(root) / path
+def rooted(root: Path, path: str, step: Step | None = None) -> Path:
+    """A campaign path under the run's root (``.``: the repository's own layout); a committed input the
+    step names in ``from_repository`` stays the repository's."""
+    keys = (step.settings.get(FROM_REPO) or []) if step is not None else []
+    repo = {str(v) for k in keys for v in (step.settings[k] if isinstance(step.settings[k], list) else
+                                            [step.settings[k]])}
+    return Path(path) if str(root) == "." or str(path) in repo else Path(root) / path
 
 
 def _values(value: Any) -> list:

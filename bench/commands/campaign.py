@@ -1,4 +1,5 @@
-"""``bench campaign``: run a study as data (a campaign file: grid, evaluate and report steps), resumable.
+"""``bench campaign``: run a study as data (a campaign file: bench commands, bench modules, scripts and
+copies as steps), resumable.
 
 ``run NAME`` runs the steps not done yet, each through its own command's parser and function;
 ``status NAME`` says done / stale / left per step; ``show NAME`` prints the steps as the ``bench``
@@ -15,8 +16,10 @@ from pathlib import Path
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "campaign", help="run a study (a campaign file: grid, evaluate, report steps) as one resumable command",
-        description="A campaign is a study as data: an ordered list of bench grid / evaluate / report steps "
+        "campaign", help="run a study (a campaign file: bench commands, bench modules, scripts, copies) as one "
+                         "resumable command",
+        description="A campaign is a study as data: an ordered list of bench grid / evaluate / report / tune / cto "
+                    "steps, python -m bench.<...> modules, scripts under scripts/ and copies of grid folders "
                     "(bench/campaigns/<name>.yaml, or a YAML file). Its paths are the committed layout, put "
                     "under --root (default runs/campaign/<name>/; --root . writes the committed layout).")
     p.setting_flags = {"root": "--root", "start": "--from", "only": "--only"}  # bench.campaign's settings
@@ -45,10 +48,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def step_parser(campaign: str):
+def step_parser(campaign: str, root: Path = Path(".")):
     """``(parser, parse)``: the bench parser, and ``parse(step, argv)`` -> the step command's arguments,
     checked as the command checks them before it writes (a grid step's grid resolved with its flags);
-    a bad value is one error line naming the step (never argparse's exit)."""
+    a bad value is one error line naming the step (never argparse's exit).  A module, script or copy
+    step's arguments are :func:`bench.campaign.kinds.prepare`'s."""
+    from bench.campaign.kinds import OTHER_KINDS, prepare
+    from bench.campaign.spec import rooted
     from bench.cli import build_parser, check_budgets
     from bench.commands.grid import resolve_grid
     from bench.errors import UserError
@@ -57,6 +63,8 @@ def step_parser(campaign: str):
 
     def parse(step, argv):
         at = f"campaign {campaign}, step '{step.name}'"
+        if step.kind in OTHER_KINDS:
+            return prepare(step, argv, root, lambda r, p: rooted(r, p, step))
 
         def error(message):
             raise UserError(f"{at}: `bench {shlex.join(argv)}` does not parse ({message}); fix the step's "
@@ -89,7 +97,7 @@ def run(args) -> int:
         return 0
     campaign = load_campaign(args.name)
     root = args.root if args.root is not None else output_root() / "campaign" / campaign.name
-    parser, parse = step_parser(campaign.name)
+    parser, parse = step_parser(campaign.name, root)
     if args.action == "status":
         print("\n".join(status_lines(campaign, parser, root, parse)))
         return 0
@@ -98,6 +106,8 @@ def run(args) -> int:
         return 0
 
     def extra(step) -> list[str]:
+        if step.kind not in parser.commands:  # a module, script or copy step takes no campaign switch
+            return []
         return (["--allow-dirty"] if args.allow_dirty and step.kind == "grid" else []) + (
             ["--quiet"] if args.quiet else [])
 
