@@ -19,7 +19,10 @@ campaign run cto-rl-ablation``); any other YAML file by its path.  A file::
         report_dir: reports/seed002/report
 
 A ``grid`` step may name ``variants: all`` (or a list) instead of one ``variant``: it stands for
-one step per variant, ``<name>/<variant>``, whose ``out`` and ``report_dir`` say ``{variant}``.
+one step per variant, ``<name>/<variant>``, whose ``out`` and ``report_dir`` say ``{variant}``; any
+other step may name ``variants`` as a list, ``{variant}`` filled in each of its settings.  A path a
+step lists in ``from_repository`` is a committed input, read from the repository and never put under
+the root.  Top-level keys starting with ``x-`` hold YAML anchors (settings several steps share).
 
 The paths of :data:`PATHS` name the committed layout relative to the repository root; a run puts
 them under its root (:func:`bench.campaign.run.rooted`), so a rerun never touches ``results/``
@@ -58,7 +61,7 @@ REFUSED = {"help": "", "status": "use `bench campaign status`",
 REFUSED_BY_KIND = {"grid": {"tables": "the grid step writes them"},
                    **{"cto": {k: "a check that is no step of a study; run it as `bench cto` itself"
                               for k in ("measure", "replay", "summarize")}}}
-#: a step's key naming the settings that are committed inputs: read from the repository, never rooted
+#: a step's key listing paths among its settings that are committed inputs: read from the repository, never rooted
 FROM_REPO = "from_repository"
 STEP_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 TOP_KEYS = {"name", "description", "steps"}
@@ -131,7 +134,7 @@ def from_dict(data: Any, default_name: str, source: str = "") -> Campaign:
     where = f"campaign '{source or default_name}'"
     if not isinstance(data, dict):
         raise UserError(f"{where} must be a YAML mapping with description and steps; fix the file")
-    unknown = sorted(set(data) - TOP_KEYS)
+    unknown = sorted(k for k in set(data) - TOP_KEYS if not str(k).startswith("x-"))  # x-: YAML anchors only
     if unknown:
         raise UserError(f"{where} has unknown key '{unknown[0]}'; its keys are {', '.join(sorted(TOP_KEYS))}")
     name = str(data.get("name") or default_name)
@@ -175,9 +178,10 @@ def _steps(item: Any, index: int, kinds: list, where: str) -> list[Step]:
 
     check_settings(Step(name, name, kind, settings), at)
     repo = settings.get(FROM_REPO) or []
-    if not isinstance(repo, list) or not set(repo) <= set(settings) - {FROM_REPO}:
-        raise UserError(f"{at}: '{FROM_REPO}' must list some of the step's own settings (committed inputs read "
-                        f"from the repository), got {repo!r}; fix it")
+    given = {str(v) for k, x in settings.items() if k != FROM_REPO for v in (x if isinstance(x, list) else [x])}
+    if not isinstance(repo, list) or not {str(r) for r in repo} <= given:
+        raise UserError(f"{at}: '{FROM_REPO}' must list paths the step's settings name (committed inputs read "
+                        f"from the repository, not from the root), got {repo!r}; fix it")
     for key in PATHS + tuple(settings.get("paths") or ()) + ("outputs",):
         for value in settings.get(key) if isinstance(settings.get(key), list) else [settings.get(key)]:
             if value is not None and not (key == "storage" and "://" in str(value)):
@@ -278,9 +282,7 @@ def step_argv(campaign: str, step: Step, parser, root: Path) -> list[str]:
 def rooted(root: Path, path: str, step: Step | None = None) -> Path:
     """A campaign path under the run's root (``.``: the repository's own layout); a committed input the
     step names in ``from_repository`` stays the repository's."""
-    keys = (step.settings.get(FROM_REPO) or []) if step is not None else []
-    repo = {str(v) for k in keys for v in (step.settings[k] if isinstance(step.settings[k], list) else
-                                            [step.settings[k]])}
+    repo = {str(p) for p in ((step.settings.get(FROM_REPO) or []) if step is not None else [])}
     return Path(path) if str(root) == "." or str(path) in repo else Path(root) / path
 
 

@@ -3,8 +3,10 @@
 # rliable report. `bench campaign show cto-rl-campaign --root .` prints the commands of the committed
 # run (results/cto-rl/campaign, reports/cto-rl/campaign, reports/cto-rl/seeds012/); without --root every
 # path lies under runs/campaign/cto-rl-campaign/. The committed run trained seed by seed (the grid
-# header's --seeds 0, then 1, then all), which the one grid step does in grid order instead. Not steps:
-# python -m bench.ctorl.curves (reports/cto-rl/seeds012/curves) and python -m bench.ctorl.speed.
+# header's --seeds 0, then 1, then all), which the one grid step does in grid order instead. The
+# training-success curves and the speed to success are module steps (python -m bench.ctorl.curves,
+# python -m bench.ctorl.speed); the committed speed table (reports/cto-rl/seed0/speed) was measured when
+# only the seed-0 cells were trained, so a rerun after the one grid step measures seeds 0-2.
 name: cto-rl-campaign
 description: CTO-RL campaign, cto-rl vs ppo on LaikagoJumpUp-v0 and LaikagoHurdle-v0, 3 seeds x 1 M steps, swept test episodes, report
 steps:
@@ -26,3 +28,17 @@ steps:
     runs: results/cto-rl/campaign
     episodes_table: reports/cto-rl/seeds012/evaluate/episodes.csv
     report_dir: reports/cto-rl/seeds012/report
+  - name: curves
+    kind: module
+    module: bench.ctorl.curves
+    runs: results/cto-rl/campaign
+    out: reports/cto-rl/seeds012/curves
+    outputs: [reports/cto-rl/seeds012/curves/success_vs_steps.csv]
+  - name: speed
+    kind: module
+    module: bench.ctorl.speed
+    runs: results/cto-rl/campaign
+    heights: 0:0.4:0.05
+    episodes: 20
+    out: reports/cto-rl/seed0/speed
+    outputs: [reports/cto-rl/seed0/speed/speed.csv]
