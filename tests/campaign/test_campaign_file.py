@@ -32,6 +32,9 @@ def test_the_shipped_campaigns_are_the_studies_and_each_step_parses_as_its_comma
         c = load_campaign(name)
         assert c.name == name and c.description and c.steps
         for step, argv in c.commands(parser, root=Path(".")):
+            if step.kind in ("module", "script", "copy"):  # not bench commands: python -m / python / cp -a
+                assert argv[:2] in (["python", "-m"], ["python", step.settings.get("script")], ["cp", "-a"]), argv
+                continue
             args = build_parser().parse_args(argv)  # the command's own parser takes the step as it is
             assert args.command == step.kind == argv[0]
             if step.kind == "grid":
@@ -45,9 +48,19 @@ def test_the_shipped_campaigns_are_the_studies_and_each_step_parses_as_its_comma
 def test_the_ablation_campaign_runs_every_variant_of_its_grid_then_the_sweep():
     c = load_campaign("cto-rl-ablation")
     grid = load_grid("cto-rl-ablation")
-    variants = [s.settings["variant"] for s in c.steps if s.kind == "grid"]
+    variants = [s.settings["variant"] for s in c.steps if s.group in ("train", "train-space")]
     assert sorted(variants) == sorted(grid.variants)  # each variant once, none invented
     assert [s.name for s in c.select("train")] == [f"train/{v}" for v in variants[:-1]]
+    # the 1 M extensions: each copied 500k folder is continued by the grid at 1 M, then evaluated
+    extended = [s.settings["variant"] for s in c.select("train-1M")]
+    assert sorted(extended) == sorted(set(grid.variants) - {"ppo", "w0.50", "space.1M"})
+    copies = {s.settings["out"]: s.settings["source"] for s in c.select("copy-1M")}
+    assert {s.settings["out"]: s.settings["timesteps"] for s in c.select("train-1M")} == {
+        f"results/cto-rl/ablation/{v}.1M": 1_000_000 for v in extended}
+    assert copies == {f"results/cto-rl/ablation/{v}.1M": f"results/cto-rl/ablation/{v}" for v in extended}
+    names = [s.name for s in c.steps]
+    assert all(names.index(f"copy-1M/{v}") < names.index(f"train-1M/{v}") < names.index(f"evaluate-1M/{v}")
+               for v in extended)
     ev = c.select("evaluate")[0].settings
     assert (ev["runs"], ev["sweep"], ev["episodes"]) == ("results/cto-rl/ablation", "height=0:0.4:0.05", 40)
 
@@ -55,7 +68,10 @@ def test_the_ablation_campaign_runs_every_variant_of_its_grid_then_the_sweep():
 def test_show_with_the_repository_root_prints_the_committed_commands_of_the_grid_header(capsys):
     assert main(["campaign", "show", "cto-rl-ablation", "--root", "."]) == 0
     commands = [shlex.split(line) for line in capsys.readouterr().out.splitlines() if not line.startswith("#")]
-    assert len(commands) == 11 and all(c[0] == "bench" for c in commands)
+    assert len(commands) == 53 and [c[0] for c in commands].count("bench") == 23  # 15 grid, 8 evaluate
+    assert commands[9] == shlex.split("python scripts/cto-rl/track.py --runs results/cto-rl --heights 0,0.1,0.2,0.3 "
+                                      "--episodes 10 --out reports/cto-rl/ablation/track")
+    assert shlex.split("cp -a results/cto-rl/ablation/rsi results/cto-rl/ablation/rsi.1M") in commands
     assert commands[2] == shlex.split("bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out "
                                       "results/cto-rl/ablation/rsi --report-dir reports/cto-rl/ablation/rsi")
     assert commands[8] == shlex.split("bench evaluate --runs results/cto-rl/ablation --sweep height=0:0.4:0.05 "
@@ -103,15 +119,16 @@ def test_a_bad_campaign_file_is_one_error_line_and_writes_nothing(tmp_path, caps
     (["campaign", "run", "cto-rl-ablaton"], "unknown campaign 'cto-rl-ablaton': did you mean cto-rl-ablation,"),
     (["campaign", "status", "paper-pg", "--root", "ROOT"], None),
     (["campaign", "run", "paper-pg", "--only", "trian"], "campaign paper-pg has no step 'trian'; did you mean train"),
-    (["campaign", "run", "paper-pg", "--from", "nope"], "has no step 'nope'; use one of train, report, train-tuned"),
+    (["campaign", "run", "paper-pg", "--from", "nope"], "use one of train, report, summarize, train-tuned, report-tuned, compare"),
 ])
 def test_unknown_campaigns_and_steps_are_named_with_the_closest_ones(tmp_path, capsys, argv, message):
     argv = [str(tmp_path / "root") if a == "ROOT" else a for a in argv]
     if message is None:  # status of a root never run: every step left, nothing written
         assert main(argv) == 0
         lines = capsys.readouterr().out.splitlines()
-        assert [line.split()[:2] for line in lines] == [[s, "left"] for s in ("train", "report", "train-tuned",
-                                                                              "report-tuned")]
+        assert [line.split()[:2] for line in lines] == [[s, "left"] for s in ("train", "report", "summarize",
+                                                                              "train-tuned", "report-tuned",
+                                                                              "compare")]
     else:
         assert main([*argv, "--root", str(tmp_path / "root")]) == 2
         err = capsys.readouterr().err
