@@ -17,7 +17,7 @@ is never copied over.
 
 A module or script step's settings other than :data:`OWN_KEYS` become ``--flag value`` (a switch
 ``true``: ``--flag``; a list: one flag followed by its values, argparse's ``nargs``).  Its paths put
-under the root are the settings of :data:`bench.campaign.spec.PATHS` and those it names in
+under the root are the settings of :data:`PATHS` and those it names in
 ``paths``; ``outputs`` lists the files it writes, which the skip rule checks.
 """
 
@@ -37,6 +37,8 @@ from bench.errors import UserError
 REPO = Path(__file__).resolve().parents[2]
 COMMAND_KINDS = ("grid", "evaluate", "report", "tune", "cto")
 OTHER_KINDS = ("module", "script", "copy")
+#: settings that are paths of the committed layout (put under the run's root; ``storage`` unless a URL)
+PATHS = ("out", "report_dir", "runs", "episodes_table", "storage", "init", "robustness", "starts", "source")
 #: a module or script step's own keys (never passed to it as flags)
 OWN_KEYS = ("module", "script", "outputs", "paths", "from_repository")
 MODULE = re.compile(r"^bench(\.[A-Za-z_][A-Za-z0-9_]*)+$")
@@ -83,8 +85,6 @@ def other_argv(step, root: Path, rooted, absolute: bool = False) -> list[str]:
     s = step.settings
     if step.kind == "copy":
         return ["cp", "-a", path(s["source"]), path(s["out"])]
-    from bench.campaign.spec import PATHS
-
     paths = set(PATHS) | set(s.get("paths") or [])
     head = ["python", "-m", str(s["module"])] if step.kind == "module" else [
         "python", str(REPO / s["script"]) if absolute else str(s["script"])]

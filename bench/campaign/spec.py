@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from bench.campaign.kinds import COMMAND_KINDS, OTHER_KINDS
+from bench.campaign.kinds import COMMAND_KINDS, OTHER_KINDS, PATHS
 from bench.errors import UserError
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent.parent / "campaigns"
@@ -49,8 +49,6 @@ KINDS = COMMAND_KINDS + OTHER_KINDS
 REQUIRED = {"grid": ("grid", "out"), "evaluate": ("runs", "report_dir"), "report": ("runs", "report_dir"),
             "tune": ("storage",), "cto": ("task",), "module": ("module", "outputs"),
             "script": ("script", "outputs"), "copy": ("source", "out")}
-#: settings that are paths of the committed layout (put under the run's root; ``storage`` unless a URL)
-PATHS = ("out", "report_dir", "runs", "episodes_table", "storage", "init", "robustness", "starts", "source")
 #: the command's options a campaign decides itself, with where to say them instead
 REFUSED = {"help": "", "status": "use `bench campaign status`",
            "force": "rerun a step with `bench campaign run NAME --only STEP`",

@@ -7,16 +7,10 @@ import pytest
 from bench.cli import main
 from bench.io import read_json
 
+from .test_campaign_run import GRID  # one Pendulum-v1 PPO cell of 128 steps
+
 pytestmark = pytest.mark.slow  # two trainings in spawned workers, then two tune trials: ~25 s on 2 cores
 
-GRID = """envs: [Pendulum-v1]
-algos: [ppo]
-seeds: [0]
-timesteps: 128
-algo_overrides: {ppo: {n_steps: 64, batch_size: 64, n_epochs: 1, net_arch: [16]}}
-eval: {freq: 0}
-test_episodes: 1
-"""
 CAMPAIGN = """steps:
   - name: train
     kind: grid
