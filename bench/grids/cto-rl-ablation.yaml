@@ -5,7 +5,7 @@
 # A rerun trains the same runs into a fresh --out (every hyperparameter the committed manifests record
 # is what this file resolves: tests/grid/test_campaigns.py); the committed cto-rl folders predate the
 # imitation keys added since, so `bench grid` refuses to continue them in place (other hyperparameters).
-# The whole study (every variant, then the swept test episodes) is the campaign
+# The whole study (every variant, the swept test episodes, the analysis below and the 1 M extensions) is the campaign
 # bench/campaigns/cto-rl-ablation.yaml: `bench campaign run cto-rl-ablation` (into runs/campaign/);
 # `bench campaign show cto-rl-ablation --root .` prints the committed run's commands, one variant e.g.
 #   bench grid --grid cto-rl-ablation --variant rsi --workers 1 --out results/cto-rl/ablation/rsi --report-dir reports/cto-rl/ablation/rsi
