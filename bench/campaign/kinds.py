@@ -180,7 +180,9 @@ def outputs(step, args) -> list[Path]:
             task = {"jumpup": "jump_up", "jump-up": "jump_up"}.get(args.task.lower(), args.task.lower())
             return [Path(args.report_dir) / f"{task}_robustness.json"]
         methods = ["curricular"] + ([] if args.no_vanilla else ["vanilla"])
-        return [Path(args.out) / m / "manifest.json" for m in methods]
+        from bench.runfolder import MANIFEST
+
+        return [Path(args.out) / m / MANIFEST for m in methods]
     name = "episodes.csv" if kind == "evaluate" else "report.md"
     return [Path(args.report_dir) / name]
 

@@ -7,7 +7,7 @@ otherwise (``WANDB_MODE``), so no network is needed; ``wandb sync`` uploads it l
   its group ``<env>/<algo>`` (the seeds of one cell), its name ``<env>/<algo>/seed<k>``;
 * metrics: every periodic evaluation at its step (:func:`bench.track.base.new_evaluations`, the
   values MLflow gets);
-* the final manifest as a run file (``files/manifest.json``); the run ends with exit code 0
+* the final manifest as a run file (copied into the run's ``files/``); the run ends with exit code 0
   (complete, stopped), 1 (failed) or 255 (interrupted, wandb's own code for Ctrl-C). The manifest
   records the run under ``tracking`` (mode, project, id, folder).
 
