@@ -67,6 +67,8 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
                                       "swamp the reference; 1 elsewhere"),
     "approach_task": ((bool,), True, "v2, approach stop: pay the task reward during the approach too (false: "
                                      "only w_imi r_app, so running fast or past the spot earns nothing)"),
+    "stop_shape": ((str,), "gate", "v2, approach stop: the approach reward's shape, gate (bench.ctorl.approach's "
+                                   "g ((1 - h) + h s p)) or bonus (g (1 + h s p) / 2: never lower nearer the spot)"),
     "stages": ((list, type(None)), None, "v2: the buffer stages used as references, by height (null = all nine); "
                                          "a block takes the lowest listed stage at or above its height, else "
                                          "the highest listed"),
@@ -86,7 +88,7 @@ VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "approach", *STOP_KEYS)}
+                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "stop_shape", "approach", *STOP_KEYS)}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -193,6 +195,14 @@ def validate(hp: dict[str, Any], env_entry) -> None:
         if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
             raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
                             f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
+    from bench.ctorl.approach import SHAPES
+
+    if get("stop_shape") not in SHAPES:
+        raise UserError(f"hyperparameter 'stop_shape' must be one of {', '.join(SHAPES)}, got {get('stop_shape')!r}; "
+                        "fix the value")
+    if get("approach") != "stop" and get("stop_shape") != "gate":
+        raise UserError(f"hyperparameter 'stop_shape' applies only with approach: stop (this run has approach: "
+                        f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
     if get("approach") != "stop" and get("approach_task") is not True:
         raise UserError(f"hyperparameter 'approach_task' applies only with approach: stop (this run has approach: "
                         f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])

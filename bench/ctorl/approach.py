@@ -14,6 +14,10 @@ asked to stop at ``x_0`` first:
   penalised), ``s = exp(-(dv / stop_speed)^2)`` with ``dv`` the planar trunk speed error against
   frame 0's (about 0 m/s), and ``p`` frame 0's pose kernel (v2's calibrated joint-angle kernel). It is
   1 exactly at the spot, at rest, in frame 0's pose.
+  With ``stop_shape: bonus`` it is ``r_app = g(d) (1 + h(d) s(dv) p) / 2`` instead: with the gate above, a
+  robot near the spot that is not yet at rest in frame 0's pose earns less than one standing 0.7 m short
+  of it (the residual-scale approach pilot's policy stopped there, or walked away), while the bonus shape
+  grows toward the spot for any speed and pose and pays the at-rest, in-pose half on top.
 * **Hand-over** only at the spot at rest: ``|d| < stop_tol``, ``dv < stop_speed`` and the trunk within
   v2's early-termination bounds of the hand-over frame (the nearest phase in the window, as
   ``approach: run``).
@@ -31,6 +35,7 @@ import math
 from dataclasses import dataclass
 
 APPROACHES = ("run", "stop")  # the ``approach`` hyperparameter's values; run = the behaviour before it
+SHAPES = ("gate", "bonus")  # the ``stop_shape`` hyperparameter's values; gate = the reward above
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,7 @@ class StopParams:
     speed: float = 0.3  # m/s: hand-over speed error, and the speed kernel's scale
     scale: float = 1.0  # m: the distance kernel's length
     near: float = 0.5   # m: where the speed and pose kernels come in
+    shape: str = "gate"  # gate: the module docstring's r_app; bonus: g (1 + h s p) / 2, see approach_reward
 
 
 def approach_reward(d: float, dv: float, pose_kernel: float, p: StopParams) -> float:
@@ -46,6 +52,8 @@ def approach_reward(d: float, dv: float, pose_kernel: float, p: StopParams) -> f
     g = math.exp(-abs(d) / p.scale)
     h = math.exp(-((d / p.near) ** 2))
     s = math.exp(-((dv / p.speed) ** 2))
+    if p.shape == "bonus":  # never lower nearer the spot: the speed and pose kernels only add a bonus there
+        return 0.5 * g * (1.0 + h * s * pose_kernel)
     return g * ((1.0 - h) + h * s * pose_kernel)
 
 

@@ -100,6 +100,7 @@ class ImitationV2Params:
     stop_scale: float = 1.0
     stop_near: float = 0.5
     approach_task: bool = True
+    stop_shape: str = "gate"
 
 
 @dataclass
@@ -188,7 +189,8 @@ class ImitationV2(CTOImitation):
         high = np.concatenate([env.observation_space.high, [1.0, 1.0], np.full(n - 2, np.inf)])
         self.observation_space = Box(low, high, dtype=env.observation_space.dtype)
         self._k = len(self.references) - 1
-        self._stop = StopParams(params.stop_tol, params.stop_speed, params.stop_scale, params.stop_near)
+        self._stop = StopParams(params.stop_tol, params.stop_speed, params.stop_scale, params.stop_near,
+                                params.stop_shape)
 
     # ------------------------------------------------------------------ state
     def stage_for(self, h: float) -> int:

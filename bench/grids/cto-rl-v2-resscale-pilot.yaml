@@ -16,6 +16,9 @@
 #         handed over from 0.3 m or farther: it runs to the spot at 1.5-2 m/s and overshoots): task with no task
 #         reward while approaching (`approach_task: false`, only w_imi r_app, whose distance kernel is 3 m long,
 #         `stop_scale: 3.0`); approach-loose also hands over 0.2 m and 0.5 m/s off the spot (`stop_tol`, `stop_speed`).
+#   approach-bonus, approach-bonus-loose (third round, after approach and approach-loose stopped 0.5-0.9 m short of
+#         the spot or walked away from it: the gate-shaped approach reward pays less near the spot than 0.7 m
+#         short unless the robot is at rest in frame 0's pose): the same two with `stop_shape: bonus`.
 #   bench grid --grid cto-rl-v2-resscale-pilot --variant spot --workers 1 --out <runs>/pilot-resscale-spot
 description: pilot, cto-rl (imitation v2 + residual scaled 0.1 + approach stop, CTO v2 buffer, heights U[0, 0.4]), LaikagoJumpUp-v1, seed 0 (issue 28)
 envs: [LaikagoJumpUp-v1]
@@ -63,5 +66,29 @@ variants:
       stop_scale: 3.0
       stop_tol: 0.2
       stop_speed: 0.5
+      buffer: results/cto-v2/jump_up/pass3/curricular
+      train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}
+  approach-bonus:
+    overrides:
+      imitation: v2
+      residual: true
+      residual_scale: 0.1
+      approach: stop
+      approach_task: false
+      stop_scale: 3.0
+      stop_shape: bonus
+      buffer: results/cto-v2/jump_up/pass3/curricular
+      train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}
+  approach-bonus-loose:
+    overrides:
+      imitation: v2
+      residual: true
+      residual_scale: 0.1
+      approach: stop
+      approach_task: false
+      stop_scale: 3.0
+      stop_tol: 0.2
+      stop_speed: 0.5
+      stop_shape: bonus
       buffer: results/cto-v2/jump_up/pass3/curricular
       train_env_kwargs: {success_end_steps: 10, success_bonus: 20.0, x_curriculum: [0.0, 0.02]}

@@ -89,6 +89,26 @@ def test_approach_reward_peaks_at_the_start_spot_at_rest(make_wrapped):
     assert info["ref_clock"] == -1 and info["r_task"] != 0.0 and r == pytest.approx(0.4 * info["r_approach"], abs=1e-12)
 
 
+def test_bonus_shape_never_pays_less_nearer_the_spot(make_wrapped):
+    import math
+
+    gate, bonus = make_wrapped(**STOP), make_wrapped(**STOP, stop_shape="bonus", stop_scale=3.0)
+    for env in (gate, bonus):
+        env.reset(seed=0, options={"height": 0.4, "x": 3.0})
+    walk = {}  # walking at 0.6 m/s, joints 0.2 rad off frame 0: neither at rest nor in pose
+    for name, env in (("gate", gate), ("bonus", bonus)):
+        walk[name] = []
+        for d in (-2.0, -1.0, -0.7, -0.5, -0.3, -0.1, 0.0):
+            _place(env, d, v=0.6, joint=0.2)
+            walk[name].append(env.approach_reward())
+    assert walk["gate"][2] > walk["gate"][4]  # the valley: 0.7 m short pays more than 0.3 m short
+    assert all(a < b for a, b in zip(walk["bonus"], walk["bonus"][1:]))  # bonus: rises all the way in
+    _place(bonus, 0.0)
+    assert bonus.approach_reward() == pytest.approx(1.0, abs=1e-12)  # at the spot, at rest, in pose
+    _place(bonus, -2.0, v=2.6)
+    assert bonus.approach_reward() == pytest.approx(0.5 * math.exp(-2.0 / 3.0), rel=1e-3)  # far: half of g
+
+
 def test_hand_over_fires_at_the_spot_at_rest_and_not_while_running_through(make_wrapped):
     env = make_wrapped(**STOP, stop_tol=0.1, stop_speed=0.3)
     obs, info = env.reset(seed=0, options={"height": 0.4, "x": 0.0})  # the env starts at the spot, at rest
@@ -136,6 +156,8 @@ def test_running_past_the_spot_ends_training_episodes_only(make_wrapped):
     ({"approach": "stop", "stop_speed": -0.3}, "'stop_speed' must be a finite number > 0"),
     ({"stop_near": 0.3}, "'stop_near' applies only with approach: stop"),
     ({"approach_task": False}, "'approach_task' applies only with approach: stop"),
+    ({"approach": "stop", "stop_shape": "ramp"}, "'stop_shape' must be one of gate, bonus"),
+    ({"stop_shape": "bonus"}, "'stop_shape' applies only with approach: stop"),
     ({"imitation": "v1", "approach": "stop"}, "'approach' is an imitation v2 option"),
 ])
 def test_approach_hyperparameters_are_range_checked(hp, msg):
