@@ -69,6 +69,9 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
                                      "only w_imi r_app, so running fast or past the spot earns nothing)"),
     "stop_shape": ((str,), "gate", "v2, approach stop: the approach reward's shape, gate (bench.ctorl.approach's "
                                    "g ((1 - h) + h s p)) or bonus (g (1 + h s p) / 2: never lower nearer the spot)"),
+    "curriculum_approach_only": ((bool,), False, "v2: training episodes that start inside the reference (RSI, or "
+                                                 "handed over at reset) do not move the env's curricula (the "
+                                                 "distance curriculum then measures the approach)"),
     "stages": ((list, type(None)), None, "v2: the buffer stages used as references, by height (null = all nine); "
                                          "a block takes the lowest listed stage at or above its height, else "
                                          "the highest listed"),
@@ -88,7 +91,7 @@ VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "stop_shape", "approach", *STOP_KEYS)}
+                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "stop_shape", "curriculum_approach_only", "approach", *STOP_KEYS)}
 
 
 def default_buffer(env_id: str) -> Path:

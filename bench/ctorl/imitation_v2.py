@@ -41,7 +41,10 @@ phase error cost 75-90 % of the pose term. v2 changes, each a documented deviati
 * **Options**: ``residual`` (the env gets ``clip(a_ref + a)``; with ``residual_scale`` s,
   ``clip(a_ref + s a)`` while the reference runs: PPO's initial exploration noise, std 0.37 at
   ``log_std_init`` -1, takes the pass3 references from 73/80 to 0/80 successes from the spot
-  (results/cto-rl-v2/noise-gate), so a residual policy must explore at the references' tolerance), ``reset_height`` / ``reset_x`` (fix the
+  (results/cto-rl-v2/noise-gate), so a residual policy must explore at the references' tolerance),
+  ``curriculum_approach_only`` (training episodes started inside the reference, by RSI or a hand-over
+  at reset, do not move the env's curricula: in the residual-scale pilot's task variant they pushed the
+  distance curriculum to 10 m before any approach was learned), ``reset_height`` / ``reset_x`` (fix the
   task at *training* resets, for single-stage pilots; evaluation keeps the env's task), ``stages``
   (the stage heights used as references, e.g. ``(0.3, 0.4)``; a block takes the lowest listed stage at
   or above its height: fewer, more general references),
@@ -101,6 +104,7 @@ class ImitationV2Params:
     stop_near: float = 0.5
     approach_task: bool = True
     stop_shape: str = "gate"
+    curriculum_approach_only: bool = False
 
 
 @dataclass
@@ -278,6 +282,8 @@ class ImitationV2(CTOImitation):
             obs = self._reference_state_init(int(base.np_random.integers(0, self.ref.last)))
         else:
             self._hand_over()
+        if self.training and p.curriculum_approach_only and self.started:
+            base.curriculum.counts = False  # started inside the reference: says nothing about the approach
         return self._augment(obs), {**info, **self._ref_info()}
 
     def step(self, action):

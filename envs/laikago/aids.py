@@ -22,7 +22,9 @@ without them, so every method is scored on paper 000's task).
   level down (bounded to 1..levels). Outcomes are counted when the next reset comes
   (so truncations by the TimeLimit wrapper count), only for episodes of >= 1 step.
 
-Curriculum state lives in the env instance (one per vectorised env) and starts again
+A wrapper may set ``env.curriculum.counts = False`` after a reset: that episode's outcome then
+moves neither curriculum (e.g. cto-rl's episodes started inside the reference, which say nothing
+about the approach). Curriculum state lives in the env instance (one per vectorised env) and starts again
 at a resumed run's new process; both curricula move within tens of episodes.
 Reset options and fixed constructor values win over the curricula, as over the ranges.
 Written by hand (a few lines of state; no library provides this for a Gymnasium env).
@@ -101,6 +103,7 @@ class Curriculum:
         self.base_height, self.base_x = height_range, x_range
         self.level = aids.height_start_level
         self.x_max = aids.x_curriculum[0] if aids.x_curriculum else x_range[1]
+        self.counts = True  # False: the current episode will not move the curricula (set by a wrapper)
 
     def end_episode(self, success: bool) -> None:
         """Move the curricula after an episode of this env ended (success or not)."""

@@ -243,8 +243,9 @@ class LaikagoEnv(MujocoEnv, utils.EzPickle):
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super(MujocoEnv, self).reset(seed=seed)
-        if self._episode_steps > 0:  # the previous episode's outcome moves the curricula
+        if self._episode_steps > 0 and self.curriculum.counts:  # the previous episode's outcome moves the curricula
             self.curriculum.end_episode(self._is_success)
+        self.curriculum.counts = True
         self.current_task = self._sample_task(options)
         apply_block(self.model, self.current_task)
         mujoco.mj_resetData(self.model, self.data)

@@ -205,6 +205,23 @@ def test_stages_restrict_the_references_to_the_listed_heights(make_wrapped):
         make_wrapped(imitation="v1", stages=[0.4])
 
 
+def test_curriculum_approach_only_marks_episodes_started_inside_the_reference(make_wrapped):
+    env = make_wrapped("LaikagoJumpUp-v1", curriculum_approach_only=True, rsi_prob=1.0)
+    env.reset(seed=0, options={"height": 0.2, "x": 3.0})  # RSI: starts inside the reference
+    assert env.started and env.unwrapped.curriculum.counts is False
+    plain = make_wrapped("LaikagoJumpUp-v1", curriculum_approach_only=True, rsi=False)
+    plain.reset(seed=0, options={"height": 0.2, "x": 0.0})  # on the spot: handed over at reset
+    assert plain.started and plain.unwrapped.curriculum.counts is False
+    plain.reset(seed=0, options={"height": 0.2, "x": 3.0})  # an approach: counts
+    assert not plain.started and plain.unwrapped.curriculum.counts is True
+    default = make_wrapped("LaikagoJumpUp-v1", rsi=False)
+    default.reset(seed=0, options={"height": 0.2, "x": 0.0})
+    assert default.started and default.unwrapped.curriculum.counts is True  # off by default
+    ev = make_wrapped("LaikagoJumpUp-v1", training=False, curriculum_approach_only=True)
+    ev.reset(seed=0, options={"height": 0.2, "x": 0.0})
+    assert ev.unwrapped.curriculum.counts is True  # training only
+
+
 def test_episode_after_truncates_training_episodes_only(make_wrapped):
     for training, n_steps in ((True, None), (False, 60)):
         env = make_wrapped(training=training, **NO_RSI, episode_after=3)

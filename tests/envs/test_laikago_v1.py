@@ -146,6 +146,20 @@ def test_distance_curriculum_range_grows_with_successes_only():
     assert 5.0 < _max_sampled(env, "x") <= 10.0
 
 
+def test_an_episode_a_wrapper_marks_uncounted_does_not_move_the_curricula():
+    env = gym.make("LaikagoJumpUp-v1", x_curriculum=[1.0, 4.0], height_levels=4)
+    u = env.unwrapped
+    env.reset(seed=0)
+    _teleport_past_block(env)
+    u.curriculum.counts = False  # as cto-rl's curriculum_approach_only marks an episode started by RSI
+    assert env.step(np.zeros(12))[4]["is_success"]
+    env.reset()
+    assert (u.curriculum.x_max, u.curriculum.level, u.curriculum.counts) == (1.0, 1, True)
+    _episode(env, True)  # the next success counts again
+    env.reset()
+    assert (u.curriculum.x_max, u.curriculum.level) == (5.0, 2)
+
+
 def test_reset_options_and_fixed_values_win_over_the_curricula():
     env = gym.make("LaikagoJumpUp-v1", height_levels=8, x_curriculum=[0.5, 0.0])
     assert env.reset(seed=0, options={"height": 0.4, "x": 9.0})[1]["height"] == 0.4
