@@ -248,7 +248,8 @@ def _engine(name: str, address: str | None, workers: int):
 def finished_line(cell: Cell, result: dict[str, Any]) -> str:
     what = "trained" if result.get("trained") else "evaluated"
     sps = result.get("steps_per_s")
-    rate = f", {sps:.0f} steps/s" if isinstance(sps, (int, float)) and result.get("trained") else ""
+    # wall_time_s sums every session, steps_per_s is the last session's (docs/run-folder.md): say so
+    rate = f", last session {sps:.0f} steps/s" if isinstance(sps, (int, float)) and result.get("trained") else ""
     wall = result.get("wall_time_s")
     wall = f" in {wall:.1f} s" if isinstance(wall, (int, float)) and result.get("trained") else ""
     return (f"{cell.label}: {result.get('status')} {result.get('steps_done')} steps ({what}{wall}{rate}), "

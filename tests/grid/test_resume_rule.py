@@ -140,3 +140,18 @@ def test_a_retry_the_rule_refuses_fails_the_cell_with_its_first_error(tmp_path):
     failures = {}
     assert handle_result(cell, False, "RuntimeError: boom", 1, _Progress(), failures, {"sessions": [{}]}) is None
     assert failures == {"Pendulum-v1/ppo/seed0": "RuntimeError: boom"}
+
+
+def test_the_finished_line_says_the_rate_is_the_last_sessions():
+    """wall_time_s sums every session, steps_per_s is the last session's: a resumed cell's line said
+    "trained in 12140.4 s, 1670 steps/s" for 10 M steps (824 steps/s over all sessions)."""
+    from types import SimpleNamespace
+
+    from bench.grid.run import Cell, finished_line
+
+    cell = Cell(spec=SimpleNamespace(env="LaikagoJumpUp-v1", algo="ppo", seed=1), budget=10_002_432,
+                state=None, action="resume")
+    line = finished_line(cell, {"trained": True, "status": "complete", "steps_done": 10_002_432,
+                                "wall_time_s": 12140.4, "steps_per_s": 1669.59, "test_episodes": 10})
+    assert line == ("LaikagoJumpUp-v1 ppo seed1: complete 10002432 steps (trained in 12140.4 s, "
+                    "last session 1670 steps/s), 10 test episodes")
