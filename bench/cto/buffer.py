@@ -121,11 +121,13 @@ class Buffer:
                 "task": {"height": float(a["height"][k]), "x": float(a["x"][k])},
                 "is_success": bool(a["is_success"][k]), "objective": float(a["objective"][k])}
 
-    def for_height(self, h: float) -> int:
-        """Index of the stage with the smallest height >= h (paper 000's rule), else the highest."""
-        hs = self.heights
+    def for_height(self, h: float, among=None) -> int:
+        """Index of the stage with the smallest height >= h (paper 000's rule), else the highest;
+        ``among``: only these stage indices are candidates (all when None)."""
+        ks = np.arange(len(self.heights)) if among is None else np.asarray(among, dtype=int)
+        hs = self.heights[ks]
         idx = np.flatnonzero(hs >= h - 1e-9)
-        return int(idx[np.argmin(hs[idx])]) if idx.size else int(np.argmax(hs))
+        return int(ks[idx[np.argmin(hs[idx])]]) if idx.size else int(ks[np.argmax(hs)])
 
     def make_env(self, **extra):
         import gymnasium as gym

@@ -86,12 +86,14 @@ HYPERPARAMS: dict[str, tuple[tuple, Any, str]] = {
     "stop_near": ((float,), 0.5, "v2, approach stop: m, distance from the spot where the speed and pose "
                                  "kernels come in"),
 }
-STOP_KEYS = ("stop_tol", "stop_speed", "stop_scale", "stop_near")
+STOP_KEYS = ("stop_tol", "stop_speed", "stop_scale", "stop_near")  # the numeric ones
+STOP_ONLY = (*STOP_KEYS, "stop_shape", "approach_task")  # meaningful only with approach: stop
 VERSIONS = ("v1", "v2")
 _V1_DEFAULTS = {"rsi": False, "rsi_prob": 0.9}
 _ONLY = {"v1": ("k_pose", "k_vel", "k_ee", "k_root_pose", "k_root_vel"),  # v2 calibrates its scales
          "v2": ("handover", "et_dist", "et_rot", "kernel_at_step", "task_bound", "future", "reset_height",
-                "reset_x", "episode_after", "stages", "residual_scale", "approach_task", "stop_shape", "curriculum_approach_only", "approach", *STOP_KEYS)}
+                "reset_x", "episode_after", "stages", "residual_scale", "approach", *STOP_ONLY,
+                "curriculum_approach_only")}
 
 
 def default_buffer(env_id: str) -> Path:
@@ -192,23 +194,18 @@ def validate(hp: dict[str, Any], env_entry) -> None:
     if get("approach") not in APPROACHES:
         raise UserError(f"hyperparameter 'approach' must be one of {', '.join(APPROACHES)}, got {get('approach')!r}; "
                         "fix the value")
+    from bench.ctorl.approach import SHAPES
+
     for key in STOP_KEYS:
         if not (isinstance(get(key), (int, float)) and 0.0 < float(get(key)) < float("inf")):
             raise UserError(f"hyperparameter '{key}' must be a finite number > 0, got {get(key)}; fix the value")
-        if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
-            raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
-                            f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
-    from bench.ctorl.approach import SHAPES
-
     if get("stop_shape") not in SHAPES:
         raise UserError(f"hyperparameter 'stop_shape' must be one of {', '.join(SHAPES)}, got {get('stop_shape')!r}; "
                         "fix the value")
-    if get("approach") != "stop" and get("stop_shape") != "gate":
-        raise UserError(f"hyperparameter 'stop_shape' applies only with approach: stop (this run has approach: "
-                        f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
-    if get("approach") != "stop" and get("approach_task") is not True:
-        raise UserError(f"hyperparameter 'approach_task' applies only with approach: stop (this run has approach: "
-                        f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
+    for key in STOP_ONLY:
+        if get("approach") != "stop" and key in hp and hp[key] != HYPERPARAMS[key][1]:
+            raise UserError(f"hyperparameter '{key}' applies only with approach: stop (this run has approach: "
+                            f"{get('approach')}); drop it or pass overrides approach=stop", settings=["overrides"])
     if get("clock") not in CLOCKS:
         raise UserError(f"hyperparameter 'clock' must be one of {', '.join(CLOCKS)}, got {get('clock')!r}; "
                         "fix the value")

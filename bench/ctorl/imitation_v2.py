@@ -195,17 +195,15 @@ class ImitationV2(CTOImitation):
         self._k = len(self.references) - 1
         self._stop = StopParams(params.stop_tol, params.stop_speed, params.stop_scale, params.stop_near,
                                 params.stop_shape)
+        from bench.ctorl import stage_indices
+
+        self._stages = stage_indices({"stages": params.stages}, buffer)  # once, not at every reset
 
     # ------------------------------------------------------------------ state
     def stage_for(self, h: float) -> int:
         """The reference stage for a block of height ``h``: the buffer's rule (the lowest stage at or
         above ``h``, else the highest) over the stages ``params.stages`` lists (all when None)."""
-        if self.params.stages is None:
-            return self.buffer.for_height(h)
-        hs = np.asarray(self.buffer.heights, dtype=float)
-        ks = [k for k in range(len(hs)) if any(abs(hs[k] - s) < 1e-6 for s in self.params.stages)]
-        above = [k for k in ks if hs[k] >= h - 1e-9]
-        return min(above, key=lambda k: hs[k]) if above else max(ks, key=lambda k: hs[k])
+        return self.buffer.for_height(h, self._stages)
 
     def robot_features(self) -> Features:
         d, t = self.env.unwrapped.data, self.env.unwrapped.current_task
